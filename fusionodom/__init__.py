@@ -1,0 +1,52 @@
+"""fusionodom: Doppler-aware odometry from FMCW scanning radar.
+
+Importing the package registers the built-in estimators and fusers and the
+``fusionodom/RadarReplay-v0`` Gymnasium environment.
+"""
+
+from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D
+from fusionodom.errors import (
+    ConfigError,
+    EstimatorError,
+    FusionOdomError,
+    LogFormatError,
+    MissingDependencyError,
+    OutputExistsError,
+    RegistryError,
+    SimulationError,
+)
+from fusionodom.io import LogWriter, RadarConfig, RadarLog
+from fusionodom.registry import (
+    create_estimator,
+    create_fuser,
+    list_estimators,
+    list_fusers,
+    register_estimator,
+    register_fuser,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigError",
+    "Estimate",
+    "EstimatorError",
+    "FusionOdomError",
+    "LogFormatError",
+    "LogWriter",
+    "MissingDependencyError",
+    "OutputExistsError",
+    "RadarConfig",
+    "RadarLog",
+    "RadarScan",
+    "RegistryError",
+    "ScoreGrid1D",
+    "ScoreGrid2D",
+    "SimulationError",
+    "create_estimator",
+    "create_fuser",
+    "list_estimators",
+    "list_fusers",
+    "register_estimator",
+    "register_fuser",
+]

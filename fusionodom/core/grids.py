@@ -1,0 +1,132 @@
+"""Score grids: discrete distributions over motion, and their moments.
+
+Estimators describe their belief about a motion component as *logits* over a fixed
+support (a 1-D grid per axis, e.g. t_x in metres), or as a 2-D translation
+correlation volume ``C_xy``. ``softmax(logits / τ)`` turns logits into probabilities.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fusionodom.errors import ConfigError
+
+__all__ = ["ScoreGrid1D", "ScoreGrid2D", "softmax", "grid_moments", "gaussian_grid"]
+
+
+def softmax(x: ArrayLike, temperature: float = 1.0, axis: int = -1) -> NDArray[np.float64]:
+    """Numerically stable ``softmax(x / temperature)`` along ``axis``."""
+    if not temperature > 0:
+        raise ConfigError(f"softmax temperature must be positive, got {temperature}")
+    z = np.asarray(x, dtype=np.float64) / temperature
+    z = z - np.max(z, axis=axis, keepdims=True)
+    e = np.exp(z)
+    return e / np.sum(e, axis=axis, keepdims=True)
+
+
+def _check_support(support: NDArray[np.float64], name: str) -> None:
+    if support.ndim != 1 or support.size < 2:
+        raise ConfigError(f"{name} must be a 1-D array of at least 2 values")
+    if not np.all(np.diff(support) > 0):
+        raise ConfigError(f"{name} must be strictly increasing")
+
+
+@dataclass(frozen=True, eq=False)
+class ScoreGrid1D:
+    """Logits over a 1-D support of one motion component.
+
+    Attributes:
+        support: ``(n,)`` strictly increasing support values (m for t_x/t_y, rad for θ).
+        logits: ``(n,)`` unnormalised log-scores; ``softmax(logits)`` is the distribution.
+    """
+
+    support: NDArray[np.float64]
+    logits: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "support", np.asarray(self.support, dtype=np.float64))
+        object.__setattr__(self, "logits", np.asarray(self.logits, dtype=np.float64))
+        _check_support(self.support, "support")
+        if self.logits.shape != self.support.shape:
+            raise ConfigError(
+                f"logits shape {self.logits.shape} != support shape {self.support.shape}"
+            )
+
+    def probabilities(self, temperature: float = 1.0) -> NDArray[np.float64]:
+        """``softmax(logits / temperature)``."""
+        return softmax(self.logits, temperature)
+
+    def moments(self, temperature: float = 1.0) -> tuple[float, float]:
+        """Mean and variance of the distribution (support units and units²)."""
+        return grid_moments(self.support, self.logits, temperature)
+
+    def resample(self, support: ArrayLike) -> ScoreGrid1D:
+        """Linearly interpolate the logits onto another support (clamped at the ends)."""
+        s = np.asarray(support, dtype=np.float64)
+        return ScoreGrid1D(s, np.interp(s, self.support, self.logits))
+
+
+@dataclass(frozen=True, eq=False)
+class ScoreGrid2D:
+    """A 2-D translation score volume, e.g. the correlation volume ``C_xy``.
+
+    Attributes:
+        support_x: ``(nx,)`` t_x values (m), strictly increasing.
+        support_y: ``(ny,)`` t_y values (m), strictly increasing.
+        scores: ``(nx, ny)`` scores, ``scores[i, j]`` for ``(support_x[i], support_y[j])``.
+            Larger is better; treated as logits where a distribution is needed.
+    """
+
+    support_x: NDArray[np.float64]
+    support_y: NDArray[np.float64]
+    scores: NDArray[np.float64]
+
+    def __post_init__(self) -> None:
+        for name in ("support_x", "support_y", "scores"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=np.float64))
+        _check_support(self.support_x, "support_x")
+        _check_support(self.support_y, "support_y")
+        if self.scores.shape != (self.support_x.size, self.support_y.size):
+            raise ConfigError(
+                f"scores shape {self.scores.shape} != "
+                f"({self.support_x.size}, {self.support_y.size})"
+            )
+
+    def max_over_y(self) -> ScoreGrid1D:
+        """Reduce over t_y with a max: the paper's C_x before interpolation."""
+        return ScoreGrid1D(self.support_x, self.scores.max(axis=1))
+
+    def max_over_x(self) -> ScoreGrid1D:
+        """Reduce over t_x with a max: a score grid over t_y."""
+        return ScoreGrid1D(self.support_y, self.scores.max(axis=0))
+
+
+def grid_moments(
+    support: ArrayLike, logits: ArrayLike, temperature: float = 1.0
+) -> tuple[float, float]:
+    """Mean and variance of ``softmax(logits / temperature)`` over ``support``.
+
+    The variance includes the quantisation of the support (``Δ²/12`` for spacing
+    ``Δ``), so a grid that puts all its mass on one bin still has a positive variance.
+    """
+    s = np.asarray(support, dtype=np.float64)
+    p = softmax(logits, temperature)
+    mean = float(np.sum(p * s))
+    var = float(np.sum(p * (s - mean) ** 2))
+    step = float(np.median(np.diff(s))) if s.size > 1 else 0.0
+    return mean, var + step * step / 12.0
+
+
+def gaussian_grid(mean: float, variance: float, support: ArrayLike) -> ScoreGrid1D:
+    """The logits of a Gaussian ``N(mean, variance)`` sampled on ``support``.
+
+    The inverse of :func:`grid_moments` up to quantisation: for a variance well above
+    the support spacing and a mean well inside it, the grid's moments come back.
+    """
+    if not variance > 0:
+        raise ConfigError(f"variance must be positive, got {variance}")
+    s = np.asarray(support, dtype=np.float64)
+    return ScoreGrid1D(s, -0.5 * (s - mean) ** 2 / variance)

@@ -1,0 +1,55 @@
+"""The fusionodom error hierarchy.
+
+Every error a user can cause (a malformed log, a bad option, a missing optional
+package) is raised as a subclass of :class:`FusionOdomError`, with a message that
+names the file or option involved and says how to fix it. Library code never uses
+``assert`` for input checks.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "FusionOdomError",
+    "LogFormatError",
+    "ConfigError",
+    "MissingDependencyError",
+    "RegistryError",
+    "OutputExistsError",
+    "EstimatorError",
+    "SimulationError",
+]
+
+
+class FusionOdomError(Exception):
+    """Base class of every error fusionodom raises on purpose."""
+
+
+class LogFormatError(FusionOdomError, ValueError):
+    """A radar log, scan file or ground-truth file does not have the expected format."""
+
+
+class ConfigError(FusionOdomError, ValueError):
+    """A configuration value or option is invalid."""
+
+
+class MissingDependencyError(FusionOdomError, ImportError):
+    """An optional dependency needed for the requested feature is not installed."""
+
+
+class RegistryError(FusionOdomError, KeyError):
+    """An estimator or fuser name is unknown, or registered twice."""
+
+    def __str__(self) -> str:  # KeyError quotes its message; keep it readable.
+        return str(self.args[0]) if self.args else ""
+
+
+class OutputExistsError(FusionOdomError, FileExistsError):
+    """An output path already holds data that would be overwritten."""
+
+
+class EstimatorError(FusionOdomError, RuntimeError):
+    """An estimator was given input it cannot process."""
+
+
+class SimulationError(FusionOdomError, ValueError):
+    """The simulator was asked for something it cannot produce."""

@@ -1,0 +1,41 @@
+"""Navtech radar logs in and out (Oxford Radar RobotCar / Boreas / RDD layout)."""
+
+from fusionodom.io.config import CHIRP_CONVENTIONS, RadarConfig
+from fusionodom.io.ground_truth import (
+    OdometryTable,
+    VelocityTable,
+    read_odometry_csv,
+    read_velocity_csv,
+    write_odometry_csv,
+    write_velocity_csv,
+)
+from fusionodom.io.log import RadarLog, is_log_dir, scan_from_rows
+from fusionodom.io.polar_png import (
+    PolarRows,
+    decode_polar_png,
+    encode_polar_png,
+    read_polar_png,
+    write_polar_png,
+)
+from fusionodom.io.writer import LogWriter, rows_of_scan
+
+__all__ = [
+    "CHIRP_CONVENTIONS",
+    "LogWriter",
+    "OdometryTable",
+    "PolarRows",
+    "RadarConfig",
+    "RadarLog",
+    "VelocityTable",
+    "decode_polar_png",
+    "encode_polar_png",
+    "is_log_dir",
+    "read_odometry_csv",
+    "read_polar_png",
+    "read_velocity_csv",
+    "rows_of_scan",
+    "scan_from_rows",
+    "write_odometry_csv",
+    "write_polar_png",
+    "write_velocity_csv",
+]

@@ -1,0 +1,82 @@
+"""``radar_config.json``: the sensor facts a log needs beyond its PNGs."""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+from fusionodom.errors import ConfigError, LogFormatError
+
+__all__ = ["RadarConfig", "CHIRP_CONVENTIONS", "CONFIG_FILENAME"]
+
+CONFIG_FILENAME = "radar_config.json"
+
+#: How the per-azimuth modulation is known: row parity (rows counted from 0),
+#: byte 10 of each row (255 = up, newer Boreas data), no modulation, or detected.
+CHIRP_CONVENTIONS = ("even_up", "odd_up", "byte10", "none", "auto")
+
+
+@dataclass(frozen=True, kw_only=True)
+class RadarConfig:
+    """Sensor configuration of one log; missing keys take Navtech CTS350-X defaults.
+
+    Attributes:
+        bin_size_m: range-bin size (m); CTS350-X: 0.0438.
+        range_offset_m: range of bin 0's lower edge (m).
+        encoder_size: encoder counts per revolution (azimuth = count / size · 2π).
+        doppler_beta_s: Doppler constant β (s): apparent range shift per m/s.
+        chirp: one of :data:`CHIRP_CONVENTIONS`.
+    """
+
+    bin_size_m: float = 0.0438
+    range_offset_m: float = 0.0
+    encoder_size: int = 5600
+    doppler_beta_s: float = 0.049
+    chirp: str = "auto"
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.bin_size_m, (int, float)) and self.bin_size_m > 0):
+            raise ConfigError(f"bin_size_m must be a positive number, got {self.bin_size_m!r}")
+        if not (isinstance(self.encoder_size, int) and self.encoder_size > 0):
+            raise ConfigError(
+                f"encoder_size must be a positive integer, got {self.encoder_size!r}"
+            )
+        if not (isinstance(self.doppler_beta_s, (int, float)) and math.isfinite(self.doppler_beta_s)):
+            raise ConfigError(f"doppler_beta_s must be a finite number, got {self.doppler_beta_s!r}")
+        if not isinstance(self.range_offset_m, (int, float)):
+            raise ConfigError(f"range_offset_m must be a number, got {self.range_offset_m!r}")
+        if self.chirp not in CHIRP_CONVENTIONS:
+            raise ConfigError(
+                f"chirp must be one of {', '.join(CHIRP_CONVENTIONS)}; got {self.chirp!r}"
+            )
+
+    @classmethod
+    def load(cls, log_dir: str | Path) -> RadarConfig:
+        """Read ``LOG_DIR/radar_config.json``; defaults when the file is absent."""
+        path = Path(log_dir) / CONFIG_FILENAME
+        if not path.exists():
+            return cls()
+        try:
+            data = json.loads(path.read_text())
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+            raise LogFormatError(f"{path}: not valid JSON ({exc}); fix or delete the file") from exc
+        if not isinstance(data, dict):
+            raise LogFormatError(f"{path}: expected a JSON object with sensor settings")
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise LogFormatError(
+                f"{path}: unknown keys {unknown}; allowed keys are {sorted(known)}"
+            )
+        try:
+            return cls(**data)
+        except ConfigError as exc:
+            raise LogFormatError(f"{path}: {exc}") from exc
+
+    def save(self, log_dir: str | Path) -> Path:
+        """Write ``LOG_DIR/radar_config.json`` and return its path."""
+        path = Path(log_dir) / CONFIG_FILENAME
+        path.write_text(json.dumps(asdict(self), indent=2) + "\n")
+        return path
