@@ -25,6 +25,8 @@ from fusionodom.registry import (
     register_fuser,
 )
 
+from fusionodom.pipeline import Pipeline, PipelineConfig, PipelineStep, Trajectory  # noqa: E402
+
 __version__ = "0.1.0"
 
 __all__ = [
@@ -36,6 +38,9 @@ __all__ = [
     "LogWriter",
     "MissingDependencyError",
     "OutputExistsError",
+    "Pipeline",
+    "PipelineConfig",
+    "PipelineStep",
     "RadarConfig",
     "RadarLog",
     "RadarScan",
@@ -43,6 +48,7 @@ __all__ = [
     "ScoreGrid1D",
     "ScoreGrid2D",
     "SimulationError",
+    "Trajectory",
     "create_estimator",
     "create_fuser",
     "list_estimators",

@@ -1,0 +1,97 @@
+"""``PipelineConfig``: which estimators and fuser a pipeline uses, by name."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+from fusionodom.errors import ConfigError
+
+__all__ = ["PipelineConfig", "PRIORS"]
+
+#: How a step with no usable estimate (or an unobserved component) is filled in.
+PRIORS = ("constant-velocity", "zero")
+
+
+@dataclass(frozen=True, kw_only=True)
+class PipelineConfig:
+    """Names and options of a pipeline's parts.
+
+    Attributes:
+        estimators: registered estimator names, in the order they run.
+        fuser: registered fuser name.
+        estimator_options: per estimator name, keyword options for its constructor.
+        fuser_options: keyword options for the fuser's constructor.
+        prior: motion prior used to coast: ``constant-velocity`` repeats the last
+            fused velocity, ``zero`` assumes no motion.
+    """
+
+    estimators: tuple[str, ...] = ("correlative", "doppler")
+    fuser: str = "softmax"
+    estimator_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
+    fuser_options: Mapping[str, Any] = field(default_factory=dict)
+    prior: str = "constant-velocity"
+
+    def __post_init__(self) -> None:
+        ests = self.estimators
+        if isinstance(ests, str):
+            ests = tuple(e.strip() for e in ests.split(",") if e.strip())
+        ests = tuple(ests)
+        if not ests:
+            raise ConfigError("a pipeline needs at least one estimator (--estimators)")
+        if len(set(ests)) != len(ests):
+            raise ConfigError(f"estimator names repeat: {list(ests)}")
+        if self.prior not in PRIORS:
+            raise ConfigError(f"prior must be one of {PRIORS}, got {self.prior!r}")
+        unknown = set(self.estimator_options) - set(ests)
+        if unknown:
+            raise ConfigError(
+                f"estimator_options for {sorted(unknown)}, which are not in estimators {list(ests)}"
+            )
+        object.__setattr__(self, "estimators", ests)
+        object.__setattr__(
+            self, "estimator_options",
+            MappingProxyType({k: dict(v) for k, v in self.estimator_options.items()}),
+        )
+        object.__setattr__(self, "fuser_options", MappingProxyType(dict(self.fuser_options)))
+
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any], where: str = "config") -> PipelineConfig:
+        """Build from a mapping (e.g. a parsed JSON file); unknown keys are an error."""
+        known = {f.name for f in fields(cls)}
+        unknown = sorted(set(data) - known)
+        if unknown:
+            raise ConfigError(f"{where}: unknown keys {unknown}; allowed: {sorted(known)}")
+        d = dict(data)
+        if "estimators" in d and not isinstance(d["estimators"], str):
+            d["estimators"] = tuple(d["estimators"])
+        try:
+            return cls(**d)
+        except TypeError as exc:
+            raise ConfigError(f"{where}: {exc}") from exc
+
+    @classmethod
+    def from_file(cls, path: str | Path) -> PipelineConfig:
+        """Read a JSON pipeline config file."""
+        p = Path(path)
+        try:
+            data = json.loads(p.read_text())
+        except (OSError, json.JSONDecodeError) as exc:
+            raise ConfigError(f"{p}: cannot read a JSON pipeline config ({exc})") from exc
+        if not isinstance(data, dict):
+            raise ConfigError(f"{p}: expected a JSON object")
+        return cls.from_dict(data, where=str(p))
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-serialisable form."""
+        return {
+            "estimators": list(self.estimators),
+            "fuser": self.fuser,
+            "estimator_options": {k: dict(v) for k, v in self.estimator_options.items()},
+            "fuser_options": dict(self.fuser_options),
+            "prior": self.prior,
+        }

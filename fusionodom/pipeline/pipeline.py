@@ -1,0 +1,293 @@
+"""``Pipeline``: scans → estimates → fused estimate → trajectory.
+
+Data flow per scan k (``docs/architecture.md``)::
+
+    scan_k ──► each estimator.estimate(scan_{k-1}, scan_k) ──► fuser.update(estimates, dt)
+           ──► fused Estimate ──► relative pose T_{k-1,k} (prior fills what is unobserved)
+           ──► Trajectory (integrated)
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+from tqdm.auto import tqdm
+
+from fusionodom.core import Estimate, RadarScan
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.errors import ConfigError
+from fusionodom.estimators.base import Estimator
+from fusionodom.fusers.base import Fuser
+from fusionodom.geometry import compose, inverse
+from fusionodom.io import RadarLog
+from fusionodom.pipeline.config import PRIORS, PipelineConfig
+from fusionodom.pipeline.trajectory import Trajectory
+from fusionodom.registry import create_estimator, create_fuser
+
+__all__ = ["Pipeline", "PipelineStep"]
+
+log = logging.getLogger(__name__)
+
+#: A fused component with at least this variance is treated as unobserved.
+_UNOBSERVED = 0.1 * UNOBSERVED_VARIANCE
+_AXES = ("tx", "ty", "theta")
+
+
+@dataclass(frozen=True, eq=False)
+class PipelineStep:
+    """What one :meth:`Pipeline.step` produced.
+
+    Attributes:
+        index: position of the scan in the stream (0 for the first scan).
+        timestamp: the scan's timestamp (µs).
+        previous_timestamp: the timestamp of the scan it was matched against (µs), or
+            ``None`` for the first scan.
+        dt: seconds between the two scans (0 for the first).
+        relative: ``(3,)`` pose of this scan in the previous *output* scan's frame
+            (m, rad). Zero for the first scan.
+        fused: the fuser's estimate (between the two matched scans).
+        estimates: each estimator's estimate, by name.
+        filled: components taken from the motion prior (``"tx"``, ``"ty"``, ``"theta"``).
+        timing_s: seconds spent per estimator name, ``"fuser"`` and ``"total"``.
+    """
+
+    index: int
+    timestamp: int
+    previous_timestamp: int | None
+    dt: float
+    relative: NDArray[np.float64]
+    fused: Estimate | None
+    estimates: Mapping[str, Estimate] = field(default_factory=dict)
+    filled: tuple[str, ...] = ()
+    timing_s: Mapping[str, float] = field(default_factory=dict)
+
+    @property
+    def coasted(self) -> bool:
+        """Whether any component came from the motion prior."""
+        return bool(self.filled)
+
+
+class Pipeline:
+    """Runs estimators and a fuser over a stream of scans.
+
+    Args:
+        estimators: estimator objects by name (the names the fuser refers to).
+        fuser: the fuser.
+        prior: ``"constant-velocity"`` (default) or ``"zero"``: how a step without a
+            usable fused estimate, or a component no estimator observes, is filled.
+        name: label of the resulting trajectory.
+    """
+
+    def __init__(
+        self,
+        *,
+        estimators: Mapping[str, Estimator],
+        fuser: Fuser,
+        prior: str = "constant-velocity",
+        name: str | None = None,
+    ) -> None:
+        if not estimators:
+            raise ConfigError("a pipeline needs at least one estimator")
+        if prior not in PRIORS:
+            raise ConfigError(f"prior must be one of {PRIORS}, got {prior!r}")
+        self.estimators = dict(estimators)
+        self.fuser = fuser
+        self.prior = prior
+        self.name = name or f"{'+'.join(self.estimators)}/{getattr(fuser, 'name', 'fuser')}"
+        self.reset()
+
+    @classmethod
+    def from_config(cls, config: PipelineConfig | Mapping[str, Any] | None = None, **overrides: Any) -> Pipeline:
+        """Build a pipeline from names (a :class:`PipelineConfig`, a dict, or keywords)."""
+        if config is None:
+            config = PipelineConfig(**overrides)
+        elif not isinstance(config, PipelineConfig):
+            config = PipelineConfig.from_dict({**dict(config), **overrides})
+        elif overrides:
+            config = PipelineConfig.from_dict({**config.to_dict(), **overrides})
+        ests = {
+            n: create_estimator(n, **dict(config.estimator_options.get(n, {})))
+            for n in config.estimators
+        }
+        fuser = create_fuser(config.fuser, **dict(config.fuser_options))
+        return cls(estimators=ests, fuser=fuser, prior=config.prior)
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        """Start a new sequence: forget the previous scan and the fuser's state."""
+        self.fuser.reset()
+        self._prev: RadarScan | None = None
+        self._last_output_ts: int | None = None
+        self._pending = np.zeros(3)  # pose of the last output scan in the last matched scan
+        self._velocity = np.zeros(3)  # last fused relative pose per second (prior)
+        self._index = 0
+
+    def _prior(self, dt: float) -> NDArray[np.float64]:
+        return self._velocity * dt if self.prior == "constant-velocity" else np.zeros(3)
+
+    # ------------------------------------------------------------------- steps
+    def step(self, scan: RadarScan) -> PipelineStep:
+        """Process the next scan of the sequence."""
+        t_start = time.perf_counter()
+        prev = self._prev
+        index = self._index
+        self._index += 1
+        if prev is None:
+            self._prev = scan
+            self._last_output_ts = scan.timestamp
+            self._pending = np.zeros(3)
+            return PipelineStep(index, scan.timestamp, None, 0.0, np.zeros(3), None,
+                                timing_s={"total": time.perf_counter() - t_start})
+        dt = (scan.timestamp - prev.timestamp) / 1e6
+        if not dt > 0:
+            raise ConfigError(
+                f"scan {scan.source or scan.timestamp} is not later than the previous scan "
+                f"({prev.timestamp} µs); scans must be given in time order"
+            )
+        estimates: dict[str, Estimate] = {}
+        timing: dict[str, float] = {}
+        for name, est in self.estimators.items():
+            t0 = time.perf_counter()
+            estimates[name] = est.estimate(prev, scan)
+            timing[name] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        fused = self.fuser.update(estimates, dt)
+        timing["fuser"] = time.perf_counter() - t0
+
+        matched, filled = self._fill(fused, dt)
+        # Output relative to the last *output* scan (a skipped scan may lie between).
+        relative = compose(inverse(self._pending), matched)
+        self._velocity = matched / dt
+        self._prev = scan
+        self._last_output_ts = scan.timestamp
+        self._pending = np.zeros(3)
+        timing["total"] = time.perf_counter() - t_start
+        return PipelineStep(index, scan.timestamp, prev.timestamp, dt, relative, fused,
+                            estimates, filled, timing)
+
+    def _fill(self, fused: Estimate, dt: float) -> tuple[NDArray[np.float64], tuple[str, ...]]:
+        prior = self._prior(dt)
+        if not fused.valid:
+            return prior, _AXES
+        mean = fused.mean.copy()
+        var = np.diag(fused.cov)
+        unobserved = var >= _UNOBSERVED
+        mean[unobserved] = prior[unobserved]
+        return mean, tuple(a for a, u in zip(_AXES, unobserved, strict=True) if u)
+
+    def coast(self, timestamp: int) -> NDArray[np.float64]:
+        """Bridge a scan that could not be read: its pose comes from the motion prior.
+
+        Returns the pose of that scan in the previous output scan's frame. The next
+        scan is matched against the last good scan and re-expressed relative to this one.
+        """
+        if self._last_output_ts is None or self._prev is None:
+            raise ConfigError("cannot coast before the first scan")
+        dt = (timestamp - self._last_output_ts) / 1e6
+        rel = self._prior(dt)
+        self._pending = compose(self._pending, rel)
+        self._last_output_ts = timestamp
+        self._index += 1
+        return rel
+
+    # --------------------------------------------------------------------- run
+    def run(
+        self,
+        scans: RadarLog | Iterable[RadarScan],
+        *,
+        progress: bool = True,
+        skip_corrupt: bool = True,
+        max_scans: int | None = None,
+    ) -> Trajectory:
+        """Run over a log (or any iterable of scans) and integrate the trajectory.
+
+        Streams: only the previous and the current scan are held in memory. In a log,
+        corrupt scans are skipped (logged, listed in ``Trajectory.skipped``) and bridged
+        on the motion prior, so the output keeps every listed timestamp.
+
+        Args:
+            scans: a :class:`~fusionodom.io.RadarLog` or an iterable of scans.
+            progress: show a progress bar with scans per second.
+            skip_corrupt: skip unreadable scans of a log instead of raising.
+            max_scans: stop after this many scans.
+        """
+        self.reset()
+        if isinstance(scans, RadarLog):
+            total = len(scans) if max_scans is None else min(max_scans, len(scans))
+            source = self._log_items(scans, skip_corrupt)
+        else:
+            total = max_scans
+            source = ((None, s) for s in scans)
+        ts: list[int] = []
+        rel: list[NDArray[np.float64]] = []
+        per_est: dict[str, list[NDArray[np.float64]]] = {n: [] for n in self.estimators}
+        stds: list[NDArray[np.float64]] = []
+        coasted: list[bool] = []
+        skipped: list[tuple[int, str]] = []
+        nan3 = np.full(3, np.nan)
+        bar = tqdm(total=total, unit="scan", desc=self.name, disable=not progress, leave=False)
+        try:
+            for n, (skip, scan) in enumerate(source):
+                if max_scans is not None and n >= max_scans:
+                    break
+                bar.update(1)
+                if skip is not None:  # (index, timestamp, reason) of an unreadable scan
+                    idx, t, reason = skip
+                    if not ts:
+                        skipped.append((idx, reason))
+                        continue  # nothing to bridge from yet
+                    r = self.coast(t)
+                    skipped.append((idx, reason))
+                    ts.append(t)
+                    rel.append(r)
+                    for v in per_est.values():
+                        v.append(nan3)
+                    stds.append(nan3)
+                    coasted.append(True)
+                    continue
+                step = self.step(scan)
+                ts.append(step.timestamp)
+                if step.previous_timestamp is None:
+                    continue
+                rel.append(step.relative)
+                for name, v in per_est.items():
+                    e = step.estimates.get(name)
+                    v.append(e.mean.copy() if e is not None and e.valid else nan3)
+                stds.append(step.fused.std if step.fused is not None and step.fused.valid else nan3)
+                coasted.append(step.coasted)
+        finally:
+            bar.close()
+        if not ts:
+            raise ConfigError("no readable scans: nothing to integrate")
+        return Trajectory(
+            timestamps=np.array(ts, dtype=np.int64),
+            relative=np.array(rel).reshape(-1, 3),
+            estimates={k: np.array(v).reshape(-1, 3) for k, v in per_est.items()},
+            fused_std=np.array(stds).reshape(-1, 3),
+            coasted=np.array(coasted, dtype=bool),
+            skipped=tuple(skipped),
+            name=self.name,
+        )
+
+    @staticmethod
+    def _log_items(log_: RadarLog, skip_corrupt: bool):
+        from fusionodom.errors import LogFormatError
+
+        for i in range(len(log_)):
+            try:
+                scan = log_[i]
+            except LogFormatError as exc:
+                if not skip_corrupt:
+                    raise
+                log.warning("skipping scan %d of %s: %s", i, log_.path, exc)
+                log_.skipped.append((i, str(exc)))
+                yield (i, int(log_.timestamps[i]), str(exc)), None
+                continue
+            yield None, scan

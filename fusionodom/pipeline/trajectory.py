@@ -1,0 +1,124 @@
+"""``Trajectory``: the integrated result of a pipeline run, and its CSV form."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fusionodom.errors import LogFormatError
+from fusionodom.geometry import integrate
+from fusionodom.io import OdometryTable, read_odometry_csv, write_odometry_csv
+
+__all__ = ["Trajectory", "align_relative"]
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Relative and absolute poses of a sequence of scans.
+
+    Frames follow ``docs/conventions.md``: ``relative[k - 1]`` is the pose of scan k in
+    scan k−1's frame, ``poses[k]`` the pose of scan k in scan 0's frame.
+
+    Attributes:
+        timestamps: ``(N,)`` int64 scan timestamps (µs).
+        relative: ``(N − 1, 3)`` relative poses ``(t_x, t_y, θ)`` (m, rad).
+        estimates: per estimator, ``(N − 1, 3)`` its own relative-pose means (NaN where
+            it gave no valid answer).
+        fused_std: ``(N − 1, 3)`` standard deviations of the fused estimate (NaN where
+            the step coasted).
+        coasted: ``(N − 1,)`` True where a step used the motion prior for some component.
+        skipped: ``(index, reason)`` of scans that could not be read; their poses were
+            bridged on the motion prior.
+        name: label for tables and plots.
+    """
+
+    timestamps: NDArray[np.int64]
+    relative: NDArray[np.float64]
+    estimates: Mapping[str, NDArray[np.float64]] = field(default_factory=dict)
+    fused_std: NDArray[np.float64] | None = None
+    coasted: NDArray[np.bool_] | None = None
+    skipped: tuple[tuple[int, str], ...] = ()
+    name: str = "estimate"
+
+    def __post_init__(self) -> None:
+        ts = np.asarray(self.timestamps, dtype=np.int64).reshape(-1)
+        rel = np.asarray(self.relative, dtype=np.float64).reshape(-1, 3)
+        if rel.shape[0] != max(ts.size - 1, 0):
+            raise LogFormatError(
+                f"trajectory {self.name!r}: {rel.shape[0]} relative poses for {ts.size} timestamps"
+            )
+        object.__setattr__(self, "timestamps", ts)
+        object.__setattr__(self, "relative", rel)
+        object.__setattr__(self, "estimates", MappingProxyType(dict(self.estimates)))
+
+    def __len__(self) -> int:
+        return int(self.timestamps.size)
+
+    @property
+    def poses(self) -> NDArray[np.float64]:
+        """``(N, 3)`` poses of every scan in the first scan's frame."""
+        return integrate(self.relative)
+
+    @property
+    def times_s(self) -> NDArray[np.float64]:
+        """``(N,)`` seconds since the first scan."""
+        return (self.timestamps - self.timestamps[0]) / 1e6
+
+    @property
+    def path_length_m(self) -> float:
+        """Length of the integrated path (m)."""
+        return float(np.sum(np.hypot(self.relative[:, 0], self.relative[:, 1])))
+
+    def to_csv(self, path: str | Path) -> Path:
+        """Write Oxford-format odometry (same timestamps as the scans)."""
+        return write_odometry_csv(path, self.timestamps[:-1], self.timestamps[1:], self.relative)
+
+    @classmethod
+    def from_table(cls, table: OdometryTable, name: str = "estimate") -> Trajectory:
+        """Chain an odometry table's rows (each destination = previous row's source)."""
+        if len(table) == 0:
+            raise LogFormatError(f"{table.path}: no odometry rows")
+        order = np.argsort(table.source, kind="stable")
+        src, dst, poses = table.source[order], table.destination[order], table.poses[order]
+        gaps = np.flatnonzero(dst[1:] != src[:-1])
+        if gaps.size:
+            k = int(gaps[0]) + 1
+            raise LogFormatError(
+                f"{table.path}: row for scan {src[k]} starts from {dst[k]}, but the previous "
+                f"row ends at {src[k - 1]}; odometry rows must chain scan to scan"
+            )
+        ts = np.concatenate([dst[:1], src])
+        return cls(timestamps=ts, relative=poses, name=name)
+
+    @classmethod
+    def from_csv(cls, path: str | Path, name: str | None = None) -> Trajectory:
+        """Read an Oxford-format odometry CSV as a trajectory."""
+        return cls.from_table(read_odometry_csv(path), name=name or Path(path).stem)
+
+
+def align_relative(
+    reference: Trajectory, other: Trajectory
+) -> tuple[NDArray[np.int64], NDArray[np.float64], NDArray[np.float64]]:
+    """Relative poses of two trajectories on the scan pairs both have.
+
+    Returns:
+        ``(timestamps, reference_relative, other_relative)`` for the consecutive pairs
+        ``(t_{k−1}, t_k)`` present in both, in time order.
+    """
+    ra = {(int(a), int(b)): reference.relative[i]
+          for i, (a, b) in enumerate(zip(reference.timestamps[:-1], reference.timestamps[1:], strict=True))}
+    keys, ref, oth = [], [], []
+    for i, (a, b) in enumerate(zip(other.timestamps[:-1], other.timestamps[1:], strict=True)):
+        r = ra.get((int(a), int(b)))
+        if r is not None and np.all(np.isfinite(r)):
+            keys.append(int(b))
+            ref.append(r)
+            oth.append(other.relative[i])
+    return (np.array(keys, dtype=np.int64), np.array(ref).reshape(-1, 3), np.array(oth).reshape(-1, 3))
+
+
