@@ -16,6 +16,7 @@ from fusionodom.errors import (
     SimulationError,
 )
 from fusionodom.io import LogWriter, RadarConfig, RadarLog
+from fusionodom.pipeline import Pipeline, PipelineConfig, PipelineStep, Trajectory  # noqa: E402
 from fusionodom.registry import (
     create_estimator,
     create_fuser,
@@ -24,8 +25,6 @@ from fusionodom.registry import (
     register_estimator,
     register_fuser,
 )
-
-from fusionodom.pipeline import Pipeline, PipelineConfig, PipelineStep, Trajectory  # noqa: E402
 
 __version__ = "0.1.0"
 

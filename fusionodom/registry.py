@@ -54,7 +54,10 @@ class Registry:
                 )
             self._entries[name] = factory  # type: ignore[assignment]
             if isinstance(factory, type):
-                factory.registered_name = name  # type: ignore[attr-defined]
+                try:
+                    factory.registered_name = name  # type: ignore[attr-defined]
+                except (AttributeError, TypeError):  # built-in or slotted types
+                    pass
             return factory
 
         return deco

@@ -22,7 +22,9 @@ def register(sub: argparse._SubParsersAction) -> None:
             "many scan pairs have ground truth."
         ),
     )
-    p.add_argument("log_dir", metavar="LOG_DIR", help="a log directory (radar.timestamps, radar/*.png)")
+    p.add_argument(
+        "log_dir", metavar="LOG_DIR", help="a log directory (radar.timestamps, radar/*.png)"
+    )
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of text")
     p.set_defaults(func=_run)
 
@@ -62,12 +64,17 @@ def _run(args: argparse.Namespace) -> int:
         return datetime.fromtimestamp(us / 1e6, tz=timezone.utc).isoformat(timespec="milliseconds")
 
     print(f"log           {s['path']}")
-    print(f"scans         {s['scans']}" + (f" ({s['invalid_listed']} listed invalid, skipped)" if s["invalid_listed"] else ""))
+    print(
+        f"scans         {s['scans']}"
+        + (f" ({s['invalid_listed']} listed invalid, skipped)" if s["invalid_listed"] else "")
+    )
     print(f"scan shape    {s['azimuths']} azimuths x {s['bins']} bins")
     print(f"bin size      {s['bin_size_m']} m (max range {s['max_range_m']} m)")
     print(f"doppler beta  {s['doppler_beta_s']} s")
     print(f"chirp         {s['chirp_configured']} -> {s['chirp_resolved']} ({s['chirp_how']})")
     print(f"time span     {iso(s['start_us'])} .. {iso(s['end_us'])} ({s['duration_s']:.2f} s)")
-    print(f"ground truth  {s['gt_pairs']} of {s['gt_possible_pairs']} scan pairs"
-          + ("; velocity per scan" if s["has_velocity_gt"] else ""))
+    print(
+        f"ground truth  {s['gt_pairs']} of {s['gt_possible_pairs']} scan pairs"
+        + ("; velocity per scan" if s["has_velocity_gt"] else "")
+    )
     return 0

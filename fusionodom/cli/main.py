@@ -34,8 +34,9 @@ def build_parser() -> argparse.ArgumentParser:
             "simulate RDD-like logs, estimate and fuse motion, and score trajectories."
         ),
     )
-    parser.add_argument("-v", "--verbose", action="count", default=0,
-                        help="more log output (-v: info, -vv: debug)")
+    parser.add_argument(
+        "-v", "--verbose", action="count", default=0, help="more log output (-v: info, -vv: debug)"
+    )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name in SUBCOMMANDS:
         try:

@@ -38,6 +38,7 @@ class Estimate:
         grids: named score grids: ``"tx"``, ``"ty"``, ``"theta"`` (:class:`ScoreGrid1D`)
             and ``"txy"`` (:class:`ScoreGrid2D`, the translation volume), when available.
         info: small diagnostics (floats or strings): e.g. ``"vx"`` (m/s), ``"reason"``.
+
     """
 
     mean: NDArray[np.float64]

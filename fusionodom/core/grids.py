@@ -41,6 +41,7 @@ class ScoreGrid1D:
     Attributes:
         support: ``(n,)`` strictly increasing support values (m for t_x/t_y, rad for θ).
         logits: ``(n,)`` unnormalised log-scores; ``softmax(logits)`` is the distribution.
+
     """
 
     support: NDArray[np.float64]
@@ -78,6 +79,7 @@ class ScoreGrid2D:
         support_y: ``(ny,)`` t_y values (m), strictly increasing.
         scores: ``(nx, ny)`` scores, ``scores[i, j]`` for ``(support_x[i], support_y[j])``.
             Larger is better; treated as logits where a distribution is needed.
+
     """
 
     support_x: NDArray[np.float64]

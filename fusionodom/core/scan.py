@@ -40,6 +40,7 @@ class RadarScan:
         encoder: ``(A,)`` uint16 encoder counts as stored (kept for bit-exact writing).
         flags: ``(A,)`` uint8 byte-10 values as stored (valid flag or chirp flag).
         encoder_size: encoder counts per revolution (5600 for Navtech).
+
     """
 
     power: NDArray[np.uint8]

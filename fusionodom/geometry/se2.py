@@ -81,6 +81,7 @@ def integrate(relative: ArrayLike, start: ArrayLike | None = None) -> NDArray[np
 
     Returns:
         ``(N + 1, 3)`` poses ``T_{w,0} … T_{w,N}``; row 0 is ``start``.
+
     """
     rel = _as_poses(relative, "relative").reshape(-1, 3)
     out = np.empty((rel.shape[0] + 1, 3))

@@ -28,6 +28,7 @@ class RadarConfig:
         encoder_size: encoder counts per revolution (azimuth = count / size · 2π).
         doppler_beta_s: Doppler constant β (s): apparent range shift per m/s.
         chirp: one of :data:`CHIRP_CONVENTIONS`.
+
     """
 
     bin_size_m: float = 0.0438
@@ -40,11 +41,13 @@ class RadarConfig:
         if not (isinstance(self.bin_size_m, (int, float)) and self.bin_size_m > 0):
             raise ConfigError(f"bin_size_m must be a positive number, got {self.bin_size_m!r}")
         if not (isinstance(self.encoder_size, int) and self.encoder_size > 0):
+            raise ConfigError(f"encoder_size must be a positive integer, got {self.encoder_size!r}")
+        if not (
+            isinstance(self.doppler_beta_s, (int, float)) and math.isfinite(self.doppler_beta_s)
+        ):
             raise ConfigError(
-                f"encoder_size must be a positive integer, got {self.encoder_size!r}"
+                f"doppler_beta_s must be a finite number, got {self.doppler_beta_s!r}"
             )
-        if not (isinstance(self.doppler_beta_s, (int, float)) and math.isfinite(self.doppler_beta_s)):
-            raise ConfigError(f"doppler_beta_s must be a finite number, got {self.doppler_beta_s!r}")
         if not isinstance(self.range_offset_m, (int, float)):
             raise ConfigError(f"range_offset_m must be a number, got {self.range_offset_m!r}")
         if self.chirp not in CHIRP_CONVENTIONS:

@@ -56,6 +56,7 @@ class OdometryTable:
         destination: ``(N,)`` int64 timestamps of the earlier scans (µs).
         poses: ``(N, 3)`` float64 ``(x, y, yaw)`` of source in destination (m, rad).
         path: the file it came from.
+
     """
 
     source: NDArray[np.int64]
@@ -78,13 +79,14 @@ def _parse_int(value: str, path: Path, line: int, col: str) -> int:
     try:
         return int(value)
     except ValueError:
-        try:
-            f = float(value)
-        except ValueError:
-            raise LogFormatError(f"{path}:{line}: column {col} is not a number: {value!r}") from None
-        if not math.isfinite(f) or f != int(f):
-            raise LogFormatError(f"{path}:{line}: column {col} is not an integer: {value!r}")
-        return int(f)
+        pass
+    try:
+        f = float(value)
+    except ValueError:
+        raise LogFormatError(f"{path}:{line}: column {col} is not a number: {value!r}") from None
+    if not math.isfinite(f) or f != int(f):
+        raise LogFormatError(f"{path}:{line}: column {col} is not an integer: {value!r}")
+    return int(f)
 
 
 def _parse_float(value: str, path: Path, line: int, col: str) -> float:
@@ -114,9 +116,7 @@ def _read_rows(path: Path, required: tuple[str, ...]) -> tuple[list[str], list[l
         )
     for i, r in enumerate(rows):
         if len(r) != len(header):
-            raise LogFormatError(
-                f"{path}:{i + 2}: {len(r)} fields, the header has {len(header)}"
-            )
+            raise LogFormatError(f"{path}:{i + 2}: {len(r)} fields, the header has {len(header)}")
     return header, rows
 
 
@@ -162,8 +162,20 @@ def write_odometry_csv(
         w = csv.writer(fh)
         w.writerow(ODOMETRY_COLUMNS)
         for d, s, (x, y, yaw) in zip(destination, source, poses, strict=True):
-            w.writerow([int(s), int(d), repr(float(x)), repr(float(y)), 0.0, 0.0, 0.0,
-                        repr(float(yaw)), int(s), int(d)])
+            w.writerow(
+                [
+                    int(s),
+                    int(d),
+                    repr(float(x)),
+                    repr(float(y)),
+                    0.0,
+                    0.0,
+                    0.0,
+                    repr(float(yaw)),
+                    int(s),
+                    int(d),
+                ]
+            )
     return p
 
 
@@ -175,6 +187,7 @@ class VelocityTable:
         timestamps: ``(N,)`` int64 scan timestamps (µs).
         velocity: ``(N, 3)`` ``(v_x, v_y, yaw_rate)`` in the body frame (m/s, m/s, rad/s),
             averaged over the scan's own sweep.
+
     """
 
     timestamps: NDArray[np.int64]
@@ -191,15 +204,22 @@ def read_velocity_csv(path: str | Path) -> VelocityTable:
     p = Path(path)
     header, rows = _read_rows(p, VELOCITY_COLUMNS)
     idx = {h: i for i, h in enumerate(header)}
-    ts = np.array([_parse_int(r[idx["timestamp"]], p, i + 2, "timestamp") for i, r in enumerate(rows)],
-                  dtype=np.int64)
+    ts = np.array(
+        [_parse_int(r[idx["timestamp"]], p, i + 2, "timestamp") for i, r in enumerate(rows)],
+        dtype=np.int64,
+    )
     vel = np.array(
-        [[_parse_float(r[idx[c]], p, i + 2, c) for c in VELOCITY_COLUMNS[1:]] for i, r in enumerate(rows)]
+        [
+            [_parse_float(r[idx[c]], p, i + 2, c) for c in VELOCITY_COLUMNS[1:]]
+            for i, r in enumerate(rows)
+        ]
     ).reshape(-1, 3)
     return VelocityTable(timestamps=ts, velocity=vel, path=str(p))
 
 
-def write_velocity_csv(path: str | Path, timestamps: NDArray[np.int64], velocity: NDArray[np.float64]) -> Path:
+def write_velocity_csv(
+    path: str | Path, timestamps: NDArray[np.int64], velocity: NDArray[np.float64]
+) -> Path:
     """Write a ``timestamp,vx,vy,yaw_rate`` CSV."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)

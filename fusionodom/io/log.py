@@ -61,11 +61,7 @@ def chirp_from_convention(convention: str, flags: NDArray[np.uint8]) -> NDArray[
 def _flags_alternate(flags: NDArray[np.uint8]) -> bool:
     """Whether byte 10 alternates 0/255 row by row (a chirp flag, not a valid flag)."""
     f = np.asarray(flags)
-    return bool(
-        f.size >= 2
-        and np.all(np.isin(f, (0, 255)))
-        and np.all(f[1:] != f[:-1])
-    )
+    return bool(f.size >= 2 and np.all(np.isin(f, (0, 255))) and np.all(f[1:] != f[:-1]))
 
 
 def scan_from_rows(
@@ -84,6 +80,7 @@ def scan_from_rows(
         source: where the rows came from (for messages).
         chirp_convention: the resolved convention when ``config.chirp`` is ``auto``;
             ``None`` resolves ``auto`` from byte 10 only (alternating → byte10, else none).
+
     """
     where = source or str(timestamp)
     d = np.diff(rows.timestamps)
@@ -134,6 +131,7 @@ class ChirpResolution:
         configured: the value in radar_config.json (or the default ``auto``).
         resolved: ``even_up``, ``odd_up``, ``byte10`` or ``none``.
         how: a sentence saying how it was decided.
+
     """
 
     configured: str
@@ -151,6 +149,7 @@ class RadarLog:
     Args:
         path: the log directory.
         config: overrides ``radar_config.json`` when given.
+
     """
 
     def __init__(self, path: str | Path, *, config: RadarConfig | None = None) -> None:
@@ -208,7 +207,9 @@ class RadarLog:
                 )
             ts.append(t)
         if invalid:
-            log.info("%s: %d scans marked invalid in %s are skipped", self.path, invalid, TIMESTAMPS_FILE)
+            log.info(
+                "%s: %d scans marked invalid in %s are skipped", self.path, invalid, TIMESTAMPS_FILE
+            )
         return np.array(ts, dtype=np.int64), invalid
 
     def __len__(self) -> int:
@@ -236,8 +237,13 @@ class RadarLog:
         best = None
         for i in probes:
             try:
-                scan = scan_from_rows(self._read_rows(i), self.config, int(self.timestamps[i]),
-                                      str(self.scan_path(i)), chirp_convention="none")
+                scan = scan_from_rows(
+                    self._read_rows(i),
+                    self.config,
+                    int(self.timestamps[i]),
+                    str(self.scan_path(i)),
+                    chirp_convention="none",
+                )
             except LogFormatError:
                 continue
             det = detect_chirp(scan)
@@ -245,12 +251,14 @@ class RadarLog:
                 best = det
         if best is None:
             return ChirpResolution(
-                "auto", "none",
+                "auto",
+                "none",
                 "no alternating zig-zag found in the data (no modulation, or the vehicle "
                 "never moved); set chirp in radar_config.json if the sensor alternates",
             )
         return ChirpResolution(
-            "auto", best.convention,
+            "auto",
+            best.convention,
             f"zig-zag detected (t = {best.t_stat:.0f}, implied forward speed "
             f"{best.forward_speed_m_s:.1f} m/s, forward driving assumed)",
         )
@@ -289,6 +297,7 @@ class RadarLog:
 
         Args:
             skip_corrupt: when ``False`` a corrupt scan raises :class:`LogFormatError`.
+
         """
         for i in range(len(self)):
             try:

@@ -38,7 +38,9 @@ class PolarRows:
 
 def _split(image: NDArray[np.uint8], where: str) -> PolarRows:
     if image.ndim != 2:
-        raise LogFormatError(f"{where}: expected a single-channel (grey) PNG, got shape {image.shape}")
+        raise LogFormatError(
+            f"{where}: expected a single-channel (grey) PNG, got shape {image.shape}"
+        )
     if image.dtype != np.uint8:
         raise LogFormatError(f"{where}: expected 8-bit pixels, got {image.dtype}")
     if image.shape[1] <= HEADER_BYTES:
@@ -64,7 +66,9 @@ def decode_polar_png(data: bytes, where: str = "<bytes>") -> PolarRows:
     try:
         image = cv2.imdecode(buf, cv2.IMREAD_UNCHANGED)
     except cv2.error as exc:
-        raise LogFormatError(f"{where}: corrupt PNG ({exc.msg.strip() if hasattr(exc, 'msg') else exc})") from exc
+        raise LogFormatError(
+            f"{where}: corrupt PNG ({exc.msg.strip() if hasattr(exc, 'msg') else exc})"
+        ) from exc
     if image is None:
         raise LogFormatError(f"{where}: corrupt or truncated PNG; re-copy the file from the source")
     return _split(image, where)

@@ -43,6 +43,7 @@ class LogWriter:
         path: the log directory to create.
         config: sensor settings written to radar_config.json.
         force: replace an existing log.
+
     """
 
     def __init__(self, path: str | Path, *, config: RadarConfig, force: bool = False) -> None:
@@ -77,13 +78,18 @@ class LogWriter:
 
     def write_odometry(self, destination: ArrayLike, source: ArrayLike, poses: ArrayLike) -> Path:
         """Write gt/radar_odometry.csv (pose of each source scan in its destination)."""
-        return write_odometry_csv(self.path / ODOMETRY_FILE, np.asarray(destination),
-                                  np.asarray(source), np.asarray(poses))
+        return write_odometry_csv(
+            self.path / ODOMETRY_FILE,
+            np.asarray(destination),
+            np.asarray(source),
+            np.asarray(poses),
+        )
 
     def write_velocity(self, timestamps: ArrayLike, velocity: ArrayLike) -> Path:
         """Write gt/velocity.csv."""
-        return write_velocity_csv(self.path / VELOCITY_FILE, np.asarray(timestamps),
-                                  np.asarray(velocity))
+        return write_velocity_csv(
+            self.path / VELOCITY_FILE, np.asarray(timestamps), np.asarray(velocity)
+        )
 
     def close(self) -> None:
         """Flush radar.timestamps."""
@@ -94,6 +100,9 @@ class LogWriter:
         return self
 
     def __exit__(
-        self, exc_type: type[BaseException] | None, exc: BaseException | None, tb: TracebackType | None
+        self,
+        exc_type: type[BaseException] | None,
+        exc: BaseException | None,
+        tb: TracebackType | None,
     ) -> None:
         self.close()

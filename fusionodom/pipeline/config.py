@@ -28,6 +28,7 @@ class PipelineConfig:
         fuser_options: keyword options for the fuser's constructor.
         prior: motion prior used to coast: ``constant-velocity`` repeats the last
             fused velocity, ``zero`` assumes no motion.
+
     """
 
     estimators: tuple[str, ...] = ("correlative", "doppler")
@@ -54,7 +55,8 @@ class PipelineConfig:
             )
         object.__setattr__(self, "estimators", ests)
         object.__setattr__(
-            self, "estimator_options",
+            self,
+            "estimator_options",
             MappingProxyType({k: dict(v) for k, v in self.estimator_options.items()}),
         )
         object.__setattr__(self, "fuser_options", MappingProxyType(dict(self.fuser_options)))

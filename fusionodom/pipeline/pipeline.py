@@ -13,7 +13,6 @@ import logging
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 from typing import Any
 
 import numpy as np
@@ -56,6 +55,7 @@ class PipelineStep:
         estimates: each estimator's estimate, by name.
         filled: components taken from the motion prior (``"tx"``, ``"ty"``, ``"theta"``).
         timing_s: seconds spent per estimator name, ``"fuser"`` and ``"total"``.
+
     """
 
     index: int
@@ -83,6 +83,7 @@ class Pipeline:
         prior: ``"constant-velocity"`` (default) or ``"zero"``: how a step without a
             usable fused estimate, or a component no estimator observes, is filled.
         name: label of the resulting trajectory.
+
     """
 
     def __init__(
@@ -104,7 +105,9 @@ class Pipeline:
         self.reset()
 
     @classmethod
-    def from_config(cls, config: PipelineConfig | Mapping[str, Any] | None = None, **overrides: Any) -> Pipeline:
+    def from_config(
+        cls, config: PipelineConfig | Mapping[str, Any] | None = None, **overrides: Any
+    ) -> Pipeline:
         """Build a pipeline from names (a :class:`PipelineConfig`, a dict, or keywords)."""
         if config is None:
             config = PipelineConfig(**overrides)
@@ -143,8 +146,15 @@ class Pipeline:
             self._prev = scan
             self._last_output_ts = scan.timestamp
             self._pending = np.zeros(3)
-            return PipelineStep(index, scan.timestamp, None, 0.0, np.zeros(3), None,
-                                timing_s={"total": time.perf_counter() - t_start})
+            return PipelineStep(
+                index,
+                scan.timestamp,
+                None,
+                0.0,
+                np.zeros(3),
+                None,
+                timing_s={"total": time.perf_counter() - t_start},
+            )
         dt = (scan.timestamp - prev.timestamp) / 1e6
         if not dt > 0:
             raise ConfigError(
@@ -169,8 +179,9 @@ class Pipeline:
         self._last_output_ts = scan.timestamp
         self._pending = np.zeros(3)
         timing["total"] = time.perf_counter() - t_start
-        return PipelineStep(index, scan.timestamp, prev.timestamp, dt, relative, fused,
-                            estimates, filled, timing)
+        return PipelineStep(
+            index, scan.timestamp, prev.timestamp, dt, relative, fused, estimates, filled, timing
+        )
 
     def _fill(self, fused: Estimate, dt: float) -> tuple[NDArray[np.float64], tuple[str, ...]]:
         prior = self._prior(dt)
@@ -217,6 +228,7 @@ class Pipeline:
             progress: show a progress bar with scans per second.
             skip_corrupt: skip unreadable scans of a log instead of raising.
             max_scans: stop after this many scans.
+
         """
         self.reset()
         if isinstance(scans, RadarLog):

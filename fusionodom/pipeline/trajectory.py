@@ -35,6 +35,7 @@ class Trajectory:
         skipped: ``(index, reason)`` of scans that could not be read; their poses were
             bridged on the motion prior.
         name: label for tables and plots.
+
     """
 
     timestamps: NDArray[np.int64]
@@ -109,9 +110,14 @@ def align_relative(
     Returns:
         ``(timestamps, reference_relative, other_relative)`` for the consecutive pairs
         ``(t_{k−1}, t_k)`` present in both, in time order.
+
     """
-    ra = {(int(a), int(b)): reference.relative[i]
-          for i, (a, b) in enumerate(zip(reference.timestamps[:-1], reference.timestamps[1:], strict=True))}
+    ra = {
+        (int(a), int(b)): reference.relative[i]
+        for i, (a, b) in enumerate(
+            zip(reference.timestamps[:-1], reference.timestamps[1:], strict=True)
+        )
+    }
     keys, ref, oth = [], [], []
     for i, (a, b) in enumerate(zip(other.timestamps[:-1], other.timestamps[1:], strict=True)):
         r = ra.get((int(a), int(b)))
@@ -119,6 +125,8 @@ def align_relative(
             keys.append(int(b))
             ref.append(r)
             oth.append(other.relative[i])
-    return (np.array(keys, dtype=np.int64), np.array(ref).reshape(-1, 3), np.array(oth).reshape(-1, 3))
-
-
+    return (
+        np.array(keys, dtype=np.int64),
+        np.array(ref).reshape(-1, 3),
+        np.array(oth).reshape(-1, 3),
+    )

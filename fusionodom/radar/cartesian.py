@@ -35,6 +35,7 @@ class CartesianGeometry:
     Attributes:
         size: image width and height (pixels).
         resolution: metres per pixel.
+
     """
 
     size: int = 256
@@ -113,6 +114,7 @@ def polar_to_cartesian(
 
     Returns:
         ``(size, size)`` float32 image (forward up, right to the right).
+
     """
     if polar.shape[0] != scan.num_azimuths:
         raise ConfigError(
@@ -134,12 +136,15 @@ def polar_rows_to_cartesian(
     """Convert polar rows with explicit per-row ``azimuths`` (rad) to Cartesian."""
     polar = np.asarray(polar, dtype=np.float32)
     if polar.ndim != 2 or polar.shape[0] != azimuths.size:
-        raise ConfigError(
-            f"polar image {polar.shape} does not match {azimuths.size} azimuths"
-        )
+        raise ConfigError(f"polar image {polar.shape} does not match {azimuths.size} azimuths")
     mx, my = remap_table(
-        geometry, np.ascontiguousarray(azimuths, dtype=np.float64).tobytes(),
-        polar.shape[1], float(bin_size_m), float(range_offset_m),
+        geometry,
+        np.ascontiguousarray(azimuths, dtype=np.float64).tobytes(),
+        polar.shape[1],
+        float(bin_size_m),
+        float(range_offset_m),
     )
     padded = np.concatenate([polar[-1:], polar, polar[:1]], axis=0)
-    return cv2.remap(padded, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0)
+    return cv2.remap(
+        padded, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0
+    )

@@ -34,6 +34,7 @@ def doppler_channels(scan: RadarScan) -> tuple[NDArray[np.float32], NDArray[np.f
 
     Returns:
         The image (float32 in [0, 1]) and the ``(2, A/2)`` azimuths of its rows.
+
     """
     up, down = channel_rows(scan)
     p = scan.power_float
@@ -42,9 +43,7 @@ def doppler_channels(scan: RadarScan) -> tuple[NDArray[np.float32], NDArray[np.f
     return img, az
 
 
-def doppler_channels_cartesian(
-    scan: RadarScan, geometry: CartesianGeometry
-) -> NDArray[np.float32]:
+def doppler_channels_cartesian(scan: RadarScan, geometry: CartesianGeometry) -> NDArray[np.float32]:
     """The ``(2, size, size)`` Cartesian forms of :func:`doppler_channels`."""
     img, az = doppler_channels(scan)
     return np.stack(

@@ -50,6 +50,7 @@ def pair_shifts(
         ``(shift, peak, second)``: the shift (bins), the normalised correlation at the
         peak (≤ 1), and the best correlation more than 2 bins away from the peak (for
         ambiguity tests). Rows with no energy get shift 0 and peak 0.
+
     """
     a = np.asarray(a, dtype=np.float32)
     b = np.asarray(b, dtype=np.float32)
@@ -70,7 +71,9 @@ def pair_shifts(
     ym, yp = window[rows, km], window[rows, kp]
     denom = ym - 2 * peak + yp
     with np.errstate(divide="ignore", invalid="ignore"):
-        delta = np.where((denom < 0) & (k > 0) & (k < window.shape[-1] - 1), 0.5 * (ym - yp) / denom, 0.0)
+        delta = np.where(
+            (denom < 0) & (k > 0) & (k < window.shape[-1] - 1), 0.5 * (ym - yp) / denom, 0.0
+        )
     shift = lags[k] + np.clip(delta, -0.5, 0.5)
     far = np.abs(lags[None, :] - lags[k][:, None]) > 2
     second = np.where(far, window, -np.inf).max(axis=-1)
@@ -90,10 +93,15 @@ def neighbour_shifts(
 
     Returns:
         ``(shifts, peaks)``, each ``(A − 1,)``: shift in metres, peak correlation.
+
     """
     lo = max(0, int((min_range_m - scan.range_offset_m) / scan.bin_size_m))
     hi = min(scan.num_bins, int((max_range_m - scan.range_offset_m) / scan.bin_size_m))
-    prof = denoise_profiles(scan.power_float[:, lo:hi]) if hi > lo + 8 else np.zeros((scan.num_azimuths, 8), np.float32)
+    prof = (
+        denoise_profiles(scan.power_float[:, lo:hi])
+        if hi > lo + 8
+        else np.zeros((scan.num_azimuths, 8), np.float32)
+    )
     max_lag = max(1, int(np.ceil(max_shift_m / scan.bin_size_m)))
     shift, peak, _ = pair_shifts(prof[:-1], prof[1:], max_lag)
     return shift * scan.bin_size_m, peak
@@ -109,6 +117,7 @@ class ZigzagDetection:
             (≥ 0 by construction: forward driving is assumed to fix the parity).
         t_stat: significance of the alternating component.
         pairs_used: number of neighbour pairs with a clear correlation peak.
+
     """
 
     convention: str
@@ -157,4 +166,6 @@ def detect_chirp(
     speed = abs(coef[0]) / (2.0 * beta)
     if t < min_t_stat or speed < min_speed_m_s:
         return ZigzagDetection("none", float(speed), float(t), int(keep.sum()))
-    return ZigzagDetection("even_up" if coef[0] < 0 else "odd_up", float(speed), float(t), int(keep.sum()))
+    return ZigzagDetection(
+        "even_up" if coef[0] < 0 else "odd_up", float(speed), float(t), int(keep.sum())
+    )

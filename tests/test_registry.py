@@ -1,0 +1,43 @@
+import pytest
+
+from fusionodom.errors import RegistryError
+from fusionodom.registry import Registry
+
+
+def test_register_create_and_list():
+    r = Registry("widget")
+
+    @r.register("alpha")
+    class Alpha:
+        def __init__(self, *, size=1):
+            self.size = size
+
+    assert r.create("alpha", size=3).size == 3
+    assert r.names() == ["alpha"]
+    assert Alpha.registered_name == "alpha"
+
+
+def test_duplicate_is_error():
+    r = Registry("widget")
+    r.register("a")(dict)
+    with pytest.raises(RegistryError, match="already registered"):
+        r.register("a")(list)
+
+
+def test_unknown_lists_close_matches():
+    r = Registry("estimator")
+    r.register("correlative")(dict)
+    r.register("doppler")(dict)
+    with pytest.raises(RegistryError, match="Did you mean 'correlative'") as exc:
+        r.get("corelative")
+    assert "Registered: correlative, doppler" in str(exc.value)
+
+
+def test_global_registries_are_populated():
+    import fusionodom
+
+    # Whatever is registered can be listed and every name is creatable.
+    for name in fusionodom.list_estimators():
+        assert fusionodom.create_estimator(name) is not None
+    for name in fusionodom.list_fusers():
+        assert fusionodom.create_fuser(name) is not None
