@@ -12,9 +12,9 @@ from numpy.typing import NDArray
 
 from fusionodom.errors import LogFormatError
 from fusionodom.geometry import integrate
-from fusionodom.io import OdometryTable, read_odometry_csv, write_odometry_csv
+from fusionodom.io import OdometryTable, RadarLog, read_odometry_csv, write_odometry_csv
 
-__all__ = ["Trajectory", "align_relative"]
+__all__ = ["Trajectory", "align_relative", "ground_truth_trajectory"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -130,3 +130,14 @@ def align_relative(
         np.array(ref).reshape(-1, 3),
         np.array(oth).reshape(-1, 3),
     )
+
+
+def ground_truth_trajectory(log: RadarLog) -> Trajectory:
+    """The log's ground-truth relative poses as a trajectory (NaN rows where missing)."""
+    n = len(log)
+    rel = np.full((max(n - 1, 0), 3), np.nan)
+    for i in range(1, n):
+        g = log.gt_relative(i)
+        if g is not None:
+            rel[i - 1] = g
+    return Trajectory(timestamps=log.timestamps.copy(), relative=rel, name="ground truth")

@@ -1,0 +1,119 @@
+"""The paper's figures as PNG files.
+
+- :func:`plot_trajectories`: trajectories seen from above (x forward up, as in
+  ``docs/conventions.md``: the first scan's frame, so "up" is the start heading and
+  +y, to the right, is drawn to the right).
+- :func:`plot_forward_signal`: forward motion t_x per frame for each estimator and the
+  fused result against ground truth (the paper's Figures 4 and 5).
+- :func:`plot_scan`: one scan in Cartesian form.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from numpy.typing import NDArray  # noqa: E402
+
+from fusionodom.core import RadarScan  # noqa: E402
+from fusionodom.pipeline import Trajectory  # noqa: E402
+from fusionodom.radar import CartesianGeometry, polar_to_cartesian  # noqa: E402
+
+__all__ = ["plot_trajectories", "plot_forward_signal", "plot_scan"]
+
+
+def plot_trajectories(
+    path: str | Path,
+    trajectories: Sequence[Trajectory],
+    ground_truth: Trajectory | None = None,
+    title: str = "Trajectories (seen from above)",
+) -> Path:
+    """Top-down plot of trajectories in the first scan's frame.
+
+    Drawn with +x (forward at the start) up the page and +y (right) to the right, so
+    a clockwise turn (positive yaw) bends the path to the right, as a driver sees it.
+    """
+    fig, ax = plt.subplots(figsize=(7, 7))
+    if ground_truth is not None:
+        p = ground_truth.poses
+        ax.plot(p[:, 1], p[:, 0], "k-", lw=2.5, label="ground truth", zorder=1)
+    for tr in trajectories:
+        p = tr.poses
+        ax.plot(p[:, 1], p[:, 0], lw=1.4, label=tr.name, zorder=2)
+    ax.plot([0], [0], "ko", ms=5)
+    ax.set_xlabel("y, right of start (m)")
+    ax.set_ylabel("x, forward of start (m)")
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax.set_title(title)
+    return _save(fig, path)
+
+
+def plot_forward_signal(
+    path: str | Path,
+    times_s: NDArray[np.float64],
+    signals: Mapping[str, NDArray[np.float64]],
+    ground_truth: NDArray[np.float64] | None = None,
+    title: str = "Forward motion per frame",
+    ylabel: str = "t_x (m per frame)",
+) -> Path:
+    """Per-frame signal (e.g. t_x) of each method against ground truth.
+
+    Args:
+        path: PNG to write.
+        times_s: ``(N,)`` time of each frame (s).
+        signals: name → ``(N,)`` values; NaN where a method gave no answer.
+        ground_truth: ``(N,)`` reference values, drawn in black.
+
+    """
+    n = len(signals)
+    fig, axes = plt.subplots(n, 1, figsize=(10, 2.2 * n + 0.6), sharex=True, squeeze=False)
+    for ax, (name, sig) in zip(axes[:, 0], signals.items(), strict=True):
+        if ground_truth is not None:
+            ax.plot(times_s, ground_truth, "k-", lw=2.0, label="ground truth")
+        ax.plot(times_s, sig, "-", lw=1.0, label=name)
+        ax.set_ylabel(ylabel, fontsize=8)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    axes[-1, 0].set_xlabel("time (s)")
+    axes[0, 0].set_title(title)
+    return _save(fig, path)
+
+
+def plot_scan(
+    path: str | Path,
+    scan: RadarScan,
+    geometry: CartesianGeometry | None = None,
+    title: str | None = None,
+) -> Path:
+    """One scan in Cartesian form, forward up the page."""
+    geo = geometry or CartesianGeometry.fit_range(512, min(scan.max_range_m, 100.0))
+    img = polar_to_cartesian(scan.power_float, scan, geo)
+    fig, ax = plt.subplots(figsize=(6, 6))
+    e = geo.half_extent_m
+    ax.imshow(
+        img,
+        cmap="magma",
+        extent=(-e, e, -e, e),
+        vmin=0,
+        vmax=max(float(np.percentile(img, 99.8)), 1e-3),
+    )
+    ax.set_xlabel("y, right (m)")
+    ax.set_ylabel("x, forward (m)")
+    ax.set_title(title or f"scan {scan.timestamp}")
+    return _save(fig, path)
+
+
+def _save(fig: plt.Figure, path: str | Path) -> Path:
+    p = Path(path)
+    p.parent.mkdir(parents=True, exist_ok=True)
+    fig.tight_layout()
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
