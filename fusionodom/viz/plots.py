@@ -70,7 +70,8 @@ def plot_forward_signal(
         times_s: ``(N,)`` time of each frame (s).
         signals: name → ``(N,)`` values; NaN where a method gave no answer.
         ground_truth: ``(N,)`` reference values, drawn in black.
-
+        title: figure title.
+        ylabel: label of each panel's y axis.
     """
     n = len(signals)
     fig, axes = plt.subplots(n, 1, figsize=(10, 2.2 * n + 0.6), sharex=True, squeeze=False)
