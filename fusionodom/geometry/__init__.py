@@ -3,9 +3,11 @@
 from fusionodom.geometry.se2 import (
     between,
     compose,
+    exp,
     from_matrix,
     integrate,
     inverse,
+    log,
     relative_poses,
     to_matrix,
     transform_points,
@@ -15,9 +17,11 @@ from fusionodom.geometry.se2 import (
 __all__ = [
     "between",
     "compose",
+    "exp",
     "from_matrix",
     "integrate",
     "inverse",
+    "log",
     "relative_poses",
     "to_matrix",
     "transform_points",

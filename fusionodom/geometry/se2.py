@@ -28,6 +28,8 @@ __all__ = [
     "to_matrix",
     "from_matrix",
     "transform_points",
+    "exp",
+    "log",
 ]
 
 
@@ -131,3 +133,73 @@ def transform_points(pose: ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
     x = pose[..., 0] + c * pts[..., 0] - s * pts[..., 1]
     y = pose[..., 1] + s * pts[..., 0] + c * pts[..., 1]
     return np.stack([x, y], axis=-1)
+
+
+# Below this angle (rad) the SE(2) exp/log use Taylor series: the closed forms divide by θ.
+_SMALL_ANGLE = 1e-4
+
+
+def exp(twist: ArrayLike) -> NDArray[np.float64]:
+    """SE(2) exponential: the pose reached by a constant body twist applied for unit time.
+
+    ``twist = (ρ_x, ρ_y, θ)`` (m, m, rad) is a body velocity ``(v_x, v_y, ω)`` times a
+    duration. The result is ``(V(θ) ρ, θ)`` with
+    ``V(θ) = [[sin θ, −(1 − cos θ)], [1 − cos θ, sin θ]] / θ`` (``V(0) = I``): the
+    vehicle moves on a circular arc of curvature ``θ / |ρ|``. Broadcasts over leading
+    dimensions; the angle is wrapped to ``[-π, π)``.
+
+    Args:
+        twist: ``(..., 3)`` twists.
+
+    Returns:
+        ``(..., 3)`` poses ``(x, y, θ)``.
+
+    """
+    w = _as_poses(twist, "twist")
+    t = w[..., 2]
+    a, b = _v_coefficients(t)
+    x = a * w[..., 0] - b * w[..., 1]
+    y = b * w[..., 0] + a * w[..., 1]
+    return np.stack([x, y, wrap_angle(t)], axis=-1)
+
+
+def log(pose: ArrayLike) -> NDArray[np.float64]:
+    """SE(2) logarithm, the inverse of :func:`exp` for angles in ``[-π, π)``.
+
+    Returns the twist ``(ρ, θ)`` with ``ρ = V(θ)⁻¹ (x, y)``, where
+    ``V(θ)⁻¹ = [[α, θ/2], [−θ/2, α]]`` and ``α = (θ/2) cot(θ/2)`` (``α → 1`` as
+    ``θ → 0``). Divided by a duration it is the constant body velocity
+    ``(v_x, v_y, ω)`` that moves the earlier frame onto the later one.
+
+    Args:
+        pose: ``(..., 3)`` poses ``(x, y, θ)``; θ is wrapped first.
+
+    Returns:
+        ``(..., 3)`` twists ``(ρ_x, ρ_y, θ)`` (m, m, rad).
+
+    """
+    p = _as_poses(pose, "pose")
+    t = wrap_angle(p[..., 2])
+    alpha = _half_cot(t)
+    half = 0.5 * t
+    rx = alpha * p[..., 0] + half * p[..., 1]
+    ry = -half * p[..., 0] + alpha * p[..., 1]
+    return np.stack([rx, ry, t], axis=-1)
+
+
+def _v_coefficients(t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """``(sin θ / θ, (1 − cos θ) / θ)``, by series near zero."""
+    small = np.abs(t) < _SMALL_ANGLE
+    safe = np.where(small, 1.0, t)
+    t2 = t * t
+    a = np.where(small, 1.0 - t2 / 6.0, np.sin(safe) / safe)
+    # 1 − cos θ = 2 sin²(θ/2) avoids the cancellation of the direct form at small θ.
+    b = np.where(small, t / 2.0 - t * t2 / 24.0, 2.0 * np.sin(0.5 * safe) ** 2 / safe)
+    return a, b
+
+
+def _half_cot(t: NDArray[np.float64]) -> NDArray[np.float64]:
+    """``(θ/2) cot(θ/2)``, by series near zero."""
+    small = np.abs(t) < _SMALL_ANGLE
+    half = 0.5 * np.where(small, 1.0, t)
+    return np.where(small, 1.0 - t * t / 12.0, half * np.cos(half) / np.sin(half))
