@@ -40,8 +40,10 @@ def test_log_closed_form_half_turn_coefficients():
 
 
 @settings(max_examples=200, deadline=None)
-@given(twist)
+@given(twist.filter(lambda w: abs(w[2]) > 1e-3))
 def test_exp_matches_gtsam(w):
+    # GTSAM switches to a cruder approximation for tiny angles (off by ~1e-9 at θ ~ 1e-8);
+    # small angles are checked against the series in test_small_angles_... below.
     np.testing.assert_allclose(exp(w), _pose2(gtsam.Pose2.Expmap(w)), atol=1e-9)
 
 
