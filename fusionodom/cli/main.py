@@ -21,7 +21,6 @@ SUBCOMMANDS = (
     "fusionodom.cli.run",
     "fusionodom.cli.evaluate",
     "fusionodom.cli.demo",
-    "fusionodom.cli.train",
 )
 
 

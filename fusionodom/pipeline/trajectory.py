@@ -81,20 +81,25 @@ class Trajectory:
 
     @classmethod
     def from_table(cls, table: OdometryTable, name: str = "estimate") -> Trajectory:
-        """Chain an odometry table's rows (each destination = previous row's source)."""
+        """Chain an odometry table's rows into a trajectory over all their scans.
+
+        Consecutive scans with no row between them (partial ground truth) get NaN
+        relative poses; a row that skips over a scan is an error.
+        """
         if len(table) == 0:
             raise LogFormatError(f"{table.path}: no odometry rows")
-        order = np.argsort(table.source, kind="stable")
-        src, dst, poses = table.source[order], table.destination[order], table.poses[order]
-        gaps = np.flatnonzero(dst[1:] != src[:-1])
-        if gaps.size:
-            k = int(gaps[0]) + 1
-            raise LogFormatError(
-                f"{table.path}: row for scan {src[k]} starts from {dst[k]}, but the previous "
-                f"row ends at {src[k - 1]}; odometry rows must chain scan to scan"
-            )
-        ts = np.concatenate([dst[:1], src])
-        return cls(timestamps=ts, relative=poses, name=name)
+        ts = np.unique(np.concatenate([table.destination, table.source]))
+        pos = {int(t): k for k, t in enumerate(ts)}
+        rel = np.full((ts.size - 1, 3), np.nan)
+        for d, s, pose in zip(table.destination, table.source, table.poses, strict=True):
+            k = pos[int(s)]
+            if pos[int(d)] != k - 1:
+                raise LogFormatError(
+                    f"{table.path}: the row from scan {d} to scan {s} skips over other scans; "
+                    "odometry rows must join consecutive scans"
+                )
+            rel[k - 1] = pose
+        return cls(timestamps=ts, relative=rel, name=name)
 
     @classmethod
     def from_csv(cls, path: str | Path, name: str | None = None) -> Trajectory:
