@@ -4,6 +4,7 @@ Importing the package registers the built-in estimators and fusers and the
 ``fusionodom/RadarReplay-v0`` Gymnasium environment.
 """
 
+import fusionodom.envs  # noqa: F401  (registers fusionodom/RadarReplay-v0)
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D
 from fusionodom.errors import (
     ConfigError,
