@@ -69,7 +69,7 @@ def render_frame(
         if pts.shape[0] >= 2:
             cv2.polylines(frame, [pts], isClosed=False, color=colour, thickness=thickness,
                           lineType=cv2.LINE_AA, shift=4)
-        cv2.circle(frame, tuple(int(v) for v in pts[-1, 0]), 3 * thickness * 16, colour,
+        cv2.circle(frame, tuple(int(v) for v in pts[-1, 0]), 2 * thickness * 16, colour,
                    thickness, cv2.LINE_AA, shift=4)
     if text:
         scale = max(0.3, geometry.size / 800.0)

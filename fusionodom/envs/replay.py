@@ -367,9 +367,10 @@ class RadarReplayEnv(gymnasium.Env):
         gt_pose = self._track.gt_pose
         if gt_pose is not None:
             extra["gt_pose"] = gt_pose
-        drift = self._track.drift_pct
+        drift = self._track.drift()
         if drift is not None:
-            extra["drift_pct"] = drift
+            extra["drift_pct"], extra["drift_deg_per_km"] = drift
+            extra["kitti_segments"] = self._track.segments
             extra["gt_path_length_m"] = self._track.gt_path_length_m
 
         nxt, skipped = self._next_readable(self._log_i, k + 1)
@@ -432,22 +433,21 @@ class RadarReplayEnv(gymnasium.Env):
         scan = self._read(self._log_i, self._idx)
         image = polar_to_cartesian(scan.power_float, scan, self.render_geometry)
         track = self._track
-        gt_list = None if track.ground_truth is None else list(track.ground_truth)
+        gt = track.ground_truth
         if self._idx == self._accounted:
-            anchor = track.gt_pose if gt_list is not None else track.agent_pose
+            anchor = track.gt_pose if gt is not None else track.agent_pose
         else:
-            step_gt = None if gt_list is None else self._gt(self._accounted, self._idx)
+            step_gt = None if gt is None else self._gt(self._accounted, self._idx)
             if step_gt is not None:
-                anchor = compose(gt_list[-1], step_gt)
-                gt_list.append(anchor)
+                anchor = compose(gt[-1], step_gt)
+                gt = np.vstack([gt, anchor])
             else:
                 anchor = track.agent_pose
-        drift = track.drift_pct
+        drift = track.drift()
         text = f"{self.logs[self._log_i].path.name} scan {self._idx}"
         if drift is not None:
-            text += f"  drift {drift:.2f}%"
-        return render_frame(image, self.render_geometry, anchor, np.array(track.agent),
-                            None if gt_list is None else np.array(gt_list), text)
+            text += f"  drift {drift[0]:.2f}%"
+        return render_frame(image, self.render_geometry, anchor, track.agent, gt, text)
 
     def close(self) -> None:
         """Forget cached scans (logs are read lazily; nothing else is held open)."""
