@@ -1,0 +1,277 @@
+"""``kalman``: a constant-velocity Kalman filter on the body twist (filterpy).
+
+State ``x = (v_x, v_y, ω)`` (m/s, m/s, rad/s) in the body frame, ``F = I`` (constant
+velocity) and process noise ``Q = diag(σ_ax², σ_ay², σ_α²) · dt``: white acceleration
+with spectral densities ``σ²`` makes the velocity a random walk. The initial state is
+zero with covariance ``UNOBSERVED_VARIANCE · I`` (no information).
+
+Each valid estimate is a measurement of the twist: its relative pose ``p`` becomes
+``z = log(p) / dt`` (exact SE(2) log). Its covariance is propagated to first order,
+``R = J_log Σ Jᵀ_log / dt²`` (``measurement_jacobian="first-order"``, default) or
+simply ``R = Σ / dt²`` (``"dt-scaling"``). Components the estimator cannot observe
+(variance ≥ ``UNOBSERVED_VARIANCE / 10``, e.g. θ from Doppler) are not measured: they
+are taken from the filter's prediction for the log map and the measurement keeps only
+the observed rows (``H`` selects them), so they add no information.
+
+Estimates are applied one after another (filterpy's ``update`` with per-call ``H``,
+``R``), most consistent first (smallest normalised innovation squared against the
+prediction); each is gated before its update: it is rejected when
+``yᵀ S⁻¹ y > χ²_m(gate_probability)`` with ``m`` observed components, innovation ``y``
+and ``S = H P Hᵀ + R`` against the current state. If every valid estimate has been
+rejected ``max_rejected_steps`` steps in a row the filter assumes it has lost track,
+resets its covariance to the uninformative prior and accepts that step's estimates.
+
+The output is the relative pose ``exp(x dt)`` with covariance
+``J_exp (P dt²) J_expᵀ``; a state component never measured since :meth:`reset` is
+reported with variance ``UNOBSERVED_VARIANCE`` (and no correlation), so the pipeline
+fills it from its motion prior.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from numpy.typing import NDArray
+from scipy.stats import chi2
+
+from fusionodom.core import Estimate, invalid_estimate
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.errors import ConfigError, EstimatorError
+from fusionodom.fusers.config import build_config
+from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD, observed_mask, usable_estimates
+from fusionodom.fusers.twist import exp_jacobian, log_jacobian
+from fusionodom.geometry import exp, log
+from fusionodom.registry import register_fuser
+
+__all__ = [
+    "KalmanConfig",
+    "KalmanFuser",
+    "MEASUREMENT_JACOBIANS",
+    "TwistMeasurement",
+    "twist_measurement",
+]
+
+#: How an estimate's pose covariance becomes a twist covariance.
+MEASUREMENT_JACOBIANS = ("first-order", "dt-scaling")
+
+
+@dataclass(frozen=True, kw_only=True)
+class KalmanConfig:
+    """Options of the ``kalman`` fuser.
+
+    Attributes:
+        estimators: estimator names to use; ``None`` uses every valid estimate given.
+        accel_noise: ``(σ_ax, σ_ay, σ_α)``, the spectral densities' square roots of the
+            white acceleration (m s^-3/2, m s^-3/2, rad s^-3/2): ``Q = diag(σ²) dt``.
+        gate_probability: chi-square gate probability (e.g. 0.99 rejects innovations
+            beyond the 99th percentile); ``None`` disables gating.
+        measurement_jacobian: ``"first-order"`` or ``"dt-scaling"`` (module docstring).
+        max_rejected_steps: after this many consecutive steps with every valid
+            estimate gated out, the filter re-initialises (module docstring).
+
+    """
+
+    estimators: tuple[str, ...] | None = None
+    accel_noise: tuple[float, float, float] = (1.0, 0.5, 0.5)
+    gate_probability: float | None = 0.99
+    measurement_jacobian: str = "first-order"
+    max_rejected_steps: int = 4
+
+    def __post_init__(self) -> None:
+        if self.estimators is not None:
+            ests = (self.estimators,) if isinstance(self.estimators, str) else self.estimators
+            object.__setattr__(self, "estimators", tuple(ests))
+        acc = tuple(float(v) for v in self.accel_noise)
+        if len(acc) != 3 or not all(np.isfinite(v) and v > 0 for v in acc):
+            raise ConfigError(
+                "kalman fuser option accel_noise must be three positive numbers "
+                f"(sigma_ax, sigma_ay, sigma_alpha), got {self.accel_noise!r}"
+            )
+        object.__setattr__(self, "accel_noise", acc)
+        p = self.gate_probability
+        if p is not None and not 0.0 < p < 1.0:
+            raise ConfigError(
+                f"kalman fuser option gate_probability must be in (0, 1) or None, got {p!r}"
+            )
+        if self.measurement_jacobian not in MEASUREMENT_JACOBIANS:
+            raise ConfigError(
+                f"kalman fuser option measurement_jacobian must be one of "
+                f"{MEASUREMENT_JACOBIANS}, got {self.measurement_jacobian!r}"
+            )
+        if isinstance(self.max_rejected_steps, bool) or not isinstance(
+            self.max_rejected_steps, int
+        ) or self.max_rejected_steps < 1:
+            raise ConfigError(
+                "kalman fuser option max_rejected_steps must be a positive integer, "
+                f"got {self.max_rejected_steps!r}"
+            )
+
+
+@dataclass(frozen=True, kw_only=True)
+class TwistMeasurement:
+    """One estimate as a linear measurement of the twist state.
+
+    Attributes:
+        z: ``(m, 1)`` measured twist components (m/s, m/s, rad/s).
+        H: ``(m, 3)`` rows of the identity selecting the observed components.
+        R: ``(m, m)`` measurement covariance.
+        observed: ``(3,)`` which of ``(v_x, v_y, ω)`` are measured.
+
+    """
+
+    z: NDArray[np.float64]
+    H: NDArray[np.float64]
+    R: NDArray[np.float64]
+    observed: NDArray[np.bool_]
+
+
+def twist_measurement(
+    estimate: Estimate, predicted_pose: NDArray[np.float64], dt: float, jacobian: str
+) -> TwistMeasurement:
+    """Turn a relative-pose estimate into a twist measurement (module docstring).
+
+    Args:
+        estimate: a valid estimate of the relative pose over ``dt``.
+        predicted_pose: the filter's predicted relative pose, which stands in for the
+            components the estimate does not observe.
+        dt: seconds between the two scans.
+        jacobian: ``"first-order"`` or ``"dt-scaling"``.
+
+    """
+    obs = observed_mask(estimate.cov)
+    pose = np.where(obs, estimate.mean, predicted_pose)
+    cov = np.where(np.outer(obs, obs), estimate.cov, 0.0)
+    if jacobian == "first-order":
+        J = log_jacobian(pose)[:, obs]
+        r_full = J @ cov[np.ix_(obs, obs)] @ J.T / dt**2
+    else:
+        r_full = cov / dt**2
+    z_full = log(pose) / dt
+    H = np.eye(3)[obs]
+    R = r_full[np.ix_(obs, obs)]
+    return TwistMeasurement(z=z_full[obs].reshape(-1, 1), H=H, R=0.5 * (R + R.T), observed=obs)
+
+
+@register_fuser("kalman")
+class KalmanFuser:
+    """A constant-velocity Kalman filter with chi-square gating (see the module docstring).
+
+    Args:
+        config: a :class:`KalmanConfig`; its fields may also be given as keywords.
+
+    """
+
+    name = "kalman"
+
+    def __init__(self, *, config: KalmanConfig | None = None, **options: Any) -> None:
+        self.config = build_config(KalmanConfig, config, options, self.name)
+        self.reset()
+
+    @property
+    def state(self) -> NDArray[np.float64]:
+        """``(3,)`` current twist estimate ``(v_x, v_y, ω)`` (m/s, m/s, rad/s)."""
+        return self._kf.x[:, 0].copy()
+
+    @property
+    def state_cov(self) -> NDArray[np.float64]:
+        """``(3, 3)`` its covariance."""
+        return self._kf.P.copy()
+
+    def reset(self) -> None:
+        """Forget the state: zero twist with an uninformative covariance."""
+        kf = KalmanFilter(dim_x=3, dim_z=3)
+        kf.x = np.zeros((3, 1))
+        kf.P = np.eye(3) * UNOBSERVED_VARIANCE
+        kf.F = np.eye(3)
+        kf.H = np.eye(3)
+        self._kf = kf
+        self._rejected_run = 0
+        self._rejected_total = 0
+
+    def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
+        """Predict over ``dt`` seconds, then update with each usable estimate (gated)."""
+        if not (np.isfinite(dt) and dt > 0):
+            raise EstimatorError(
+                f"fuser {self.name!r} got dt={dt!r} s; dt must be positive "
+                "(scan timestamps must increase)"
+            )
+        cfg = self.config
+        kf = self._kf
+        kf.predict(Q=np.diag(np.square(cfg.accel_noise)) * dt)
+        usable = usable_estimates(estimates, cfg.estimators)
+        if not usable:
+            return invalid_estimate(self.name, "no valid estimate to fuse (filter coasted)")
+
+        predicted_pose = exp(kf.x[:, 0] * dt)
+        meas = {
+            k: twist_measurement(e, predicted_pose, dt, cfg.measurement_jacobian)
+            for k, e in usable.items()
+        }
+        meas = {k: m for k, m in meas.items() if m.observed.any()}
+        info: dict[str, object] = {}
+        # Most consistent first, so one outlier cannot drag the state before being tested.
+        order = sorted(meas, key=lambda k: (self._nis(meas[k]), k))
+        accepted: list[str] = []
+        rejected: list[str] = []
+        for k in order:
+            m = meas[k]
+            nis = self._nis(m)
+            info[f"nis_{k}"] = nis
+            dof = m.H.shape[0]
+            gate = np.inf if cfg.gate_probability is None else chi2.ppf(cfg.gate_probability, dof)
+            if nis > gate:
+                rejected.append(k)
+                continue
+            kf.update(m.z, R=m.R, H=m.H)
+            accepted.append(k)
+
+        reinitialised = False
+        if rejected and not accepted:
+            self._rejected_run += 1
+            if self._rejected_run >= cfg.max_rejected_steps:
+                # Lost track (e.g. a real acceleration beyond the model): start afresh.
+                kf.P = np.eye(3) * UNOBSERVED_VARIANCE
+                for k in order:
+                    kf.update(meas[k].z, R=meas[k].R, H=meas[k].H)
+                accepted, rejected, reinitialised = order, [], True
+                self._rejected_run = 0
+        else:
+            self._rejected_run = 0
+        self._rejected_total += len(rejected)
+        for k in usable:
+            info[f"gated_{k}"] = 1.0 if k in rejected else 0.0
+        info.update(
+            {
+                "accepted": ",".join(accepted),
+                "rejected": float(len(rejected)),
+                "rejected_total": float(self._rejected_total),
+                "reinitialised": 1.0 if reinitialised else 0.0,
+            }
+        )
+        mean, cov = self._relative_pose(dt)
+        return Estimate(mean=mean, cov=cov, name=self.name, info=info)
+
+    def _nis(self, m: TwistMeasurement) -> float:
+        """Normalised innovation squared ``yᵀ S⁻¹ y`` of ``m`` against the current state."""
+        kf = self._kf
+        y = m.z - m.H @ kf.x
+        S = m.H @ kf.P @ m.H.T + m.R
+        return float((y.T @ np.linalg.solve(S, y))[0, 0])
+
+    def _relative_pose(self, dt: float) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """``exp(x dt)`` and its first-order covariance; never-measured parts unobserved."""
+        x = self._kf.x[:, 0]
+        P = self._kf.P
+        known = np.diag(P) < UNOBSERVED_THRESHOLD
+        xi = np.where(known, x, 0.0) * dt
+        J = exp_jacobian(xi)[:, known]
+        cov = np.zeros((3, 3))
+        cov += J @ (P[np.ix_(known, known)] * dt**2) @ J.T
+        for j in np.flatnonzero(~known):
+            cov[j, :] = cov[:, j] = 0.0
+            cov[j, j] = UNOBSERVED_VARIANCE
+        return exp(xi), 0.5 * (cov + cov.T)

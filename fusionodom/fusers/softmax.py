@@ -1,0 +1,224 @@
+"""``softmax``: the paper's complementary filter on the forward translation.
+
+Rennie et al., Sec. "Estimation fusion": from the scan matcher's correlation volume
+``C_xy`` take the max over t_y and interpolate linearly onto the ``b`` bins of the
+velocity estimator's t_x support, giving ``C_x``; normalise ``C_x`` and the velocity
+estimator's t_x logits ``l_x`` to zero mean and unit variance; the confidences are
+
+    c_S = max softmax(C_x / τ_S),    c_D = max softmax(l_x / τ_D),
+
+the weights ``[w_S, w_D] = softmax([c_S, c_D] / τ_w)`` and the fused forward
+translation ``t_x = w_S t_x,S + w_D t_x,D``, with ``t_x,S`` and ``t_x,D`` the two
+estimates' means. t_y and θ come from the scan matcher (``fuse_ty`` applies the same
+rule to t_y, with ``C_y = max over t_x of C_xy`` and the velocity estimator's t_y
+logits: the extension the paper mentions but does not use).
+
+Covariance (not in the paper): the covariance of the weighted sum of two independent
+estimates, ``A Σ_S Aᵀ + B Σ_D Bᵀ`` with ``A = diag(w_S, 1, 1)``, ``B = diag(w_D, 0, 0)``,
+plus the weighted spread ``w_S w_D (t_x,S − t_x,D)²`` on t_x, so that disagreement the
+weights do not resolve shows up as uncertainty. It is positive definite whenever the
+inputs are.
+
+An estimate without the needed grid (no ``"txy"`` volume, no ``"tx"`` logits) is given
+the logits of its own Gaussian, ``−(t − μ)² / 2σ²``, on the same support, so the
+filter still weighs it by its sharpness; ``info["grid_S"]`` / ``info["grid_D"]`` say
+``"gaussian"`` when that happened.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, invalid_estimate
+from fusionodom.core import softmax as softmax_fn
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.errors import ConfigError
+from fusionodom.fusers.config import build_config
+from fusionodom.registry import register_fuser
+
+__all__ = [
+    "SoftmaxConfig",
+    "SoftmaxFuser",
+    "standardise",
+    "confidence",
+    "complementary_weights",
+    "scan_matcher_profile",
+]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SoftmaxConfig:
+    """Options of the ``softmax`` fuser.
+
+    Attributes:
+        scan_matcher: estimator name whose estimate carries the volume ``C_xy``
+            (``grids["txy"]``) and provides t_y and θ.
+        velocity: estimator name whose estimate carries the t_x logits ``l_x``
+            (``grids["tx"]``, and ``grids["ty"]`` for ``fuse_ty``).
+        tau_s: temperature τ_S of the scan matcher's confidence (paper: 1).
+        tau_d: temperature τ_D of the velocity estimator's confidence (paper: 1.2).
+        tau_w: temperature τ_w of the weights (paper: 1e-4, nearly a hard switch).
+        fuse_ty: also fuse t_y the same way (an extension; the paper fuses t_x only).
+        tx_support: ``(start_m, stop_m, bins)`` of the t_x support used when the
+            velocity estimate has no t_x grid (its default support).
+        ty_support: the same for t_y (only with ``fuse_ty``).
+
+    """
+
+    scan_matcher: str = "correlative"
+    velocity: str = "doppler"
+    tau_s: float = 1.0
+    tau_d: float = 1.2
+    tau_w: float = 1e-4
+    fuse_ty: bool = False
+    tx_support: tuple[float, float, int] = (-1.0, 5.0, 127)
+    ty_support: tuple[float, float, int] = (-1.0, 1.0, 127)
+
+    def __post_init__(self) -> None:
+        for name in ("tau_s", "tau_d", "tau_w"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
+                raise ConfigError(
+                    f"softmax fuser option {name} must be a positive number, got {v!r}"
+                )
+        if self.scan_matcher == self.velocity:
+            raise ConfigError(
+                "softmax fuser options scan_matcher and velocity name the same estimator "
+                f"({self.scan_matcher!r}); name two different estimators"
+            )
+        for name in ("tx_support", "ty_support"):
+            v = tuple(getattr(self, name))
+            if len(v) != 3 or not v[0] < v[1] or int(v[2]) != v[2] or v[2] < 2:
+                raise ConfigError(
+                    f"softmax fuser option {name} must be (start_m, stop_m, bins) with "
+                    f"start < stop and bins >= 2, got {getattr(self, name)!r}"
+                )
+            object.__setattr__(self, name, (float(v[0]), float(v[1]), int(v[2])))
+
+
+def standardise(x: ArrayLike) -> NDArray[np.float64]:
+    """Zero mean, unit (population) variance; a constant vector becomes all zeros."""
+    v = np.asarray(x, dtype=np.float64)
+    z = v - v.mean()
+    sd = float(np.sqrt(np.mean(z * z)))
+    return z / sd if sd > 0 else np.zeros_like(z)
+
+
+def confidence(scores: ArrayLike, temperature: float) -> float:
+    """The paper's sharpness confidence ``max softmax(standardise(scores) / τ)``, in (0, 1]."""
+    return float(np.max(softmax_fn(standardise(scores), temperature)))
+
+
+def complementary_weights(c_s: float, c_d: float, tau_w: float) -> tuple[float, float]:
+    """``[w_S, w_D] = softmax([c_S, c_D] / τ_w)``; they sum to 1."""
+    w = softmax_fn(np.array([c_s, c_d]), tau_w)
+    return float(w[0]), float(w[1])
+
+
+def scan_matcher_profile(volume: ScoreGrid2D, support: ArrayLike, axis: str = "tx") -> ScoreGrid1D:
+    """``C_x`` (``axis="tx"``: max over t_y) or ``C_y`` (max over t_x) on ``support``.
+
+    Linear interpolation of the reduced profile onto the other estimator's support
+    values (m), clamped to the end values outside the volume's range.
+    """
+    reduced = volume.max_over_y() if axis == "tx" else volume.max_over_x()
+    return reduced.resample(support)
+
+
+@register_fuser("softmax")
+class SoftmaxFuser:
+    """The paper's complementary filter (stateless; see the module docstring).
+
+    Args:
+        config: a :class:`SoftmaxConfig`; its fields may also be given as keywords.
+
+    """
+
+    name = "softmax"
+
+    def __init__(self, *, config: SoftmaxConfig | None = None, **options: Any) -> None:
+        self.config = build_config(SoftmaxConfig, config, options, self.name)
+
+    def reset(self) -> None:
+        """Nothing to forget: the filter is stateless."""
+
+    def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
+        """Fuse the scan matcher's and the velocity estimator's estimates (``dt`` unused)."""
+        cfg = self.config
+        s = estimates.get(cfg.scan_matcher)
+        d = estimates.get(cfg.velocity)
+        s = s if s is not None and s.valid else None
+        d = d if d is not None and d.valid else None
+        if s is None or d is None:
+            return self._single(s, d)
+        info: dict[str, object] = {"used": f"{cfg.scan_matcher}+{cfg.velocity}"}
+        w_s, w_d = self._weights(s, d, "tx", info)
+        a = np.diag([w_s, 1.0, 1.0])
+        b = np.diag([w_d, 0.0, 0.0])
+        mean = s.mean.copy()
+        mean[0] = w_s * s.mean[0] + w_d * d.mean[0]
+        spread = np.diag([w_s * w_d * (s.mean[0] - d.mean[0]) ** 2, 0.0, 0.0])
+        if cfg.fuse_ty:
+            w_sy, w_dy = self._weights(s, d, "ty", info)
+            a[1, 1], b[1, 1] = w_sy, w_dy
+            mean[1] = w_sy * s.mean[1] + w_dy * d.mean[1]
+            spread[1, 1] = w_sy * w_dy * (s.mean[1] - d.mean[1]) ** 2
+        cov = a @ s.cov @ a.T + b @ d.cov @ b.T + spread
+        return Estimate(mean=mean, cov=cov, name=self.name, info=info)
+
+    def _single(self, s: Estimate | None, d: Estimate | None) -> Estimate:
+        """The output when at most one of the two estimates is usable."""
+        cfg = self.config
+        if s is not None:
+            return Estimate(
+                mean=s.mean, cov=s.cov, name=self.name,
+                info={"w_S": 1.0, "w_D": 0.0, "used": cfg.scan_matcher},
+            )
+        if d is not None:
+            # Velocity only: its translation; θ is left to the pipeline's motion prior.
+            cov = d.cov.copy()
+            cov[2, :] = cov[:, 2] = 0.0
+            cov[2, 2] = UNOBSERVED_VARIANCE
+            return Estimate(
+                mean=d.mean, cov=cov, name=self.name,
+                info={"w_S": 0.0, "w_D": 1.0, "used": cfg.velocity},
+            )
+        return invalid_estimate(
+            self.name,
+            f"neither {cfg.scan_matcher!r} nor {cfg.velocity!r} gave a valid estimate",
+        )
+
+    def _weights(
+        self, s: Estimate, d: Estimate, axis: str, info: dict[str, object]
+    ) -> tuple[float, float]:
+        """Confidences and weights for ``axis`` (``"tx"`` or ``"ty"``), recorded in ``info``."""
+        cfg = self.config
+        i = 0 if axis == "tx" else 1
+        suffix = "" if axis == "tx" else "_y"
+        logits = d.grid_1d(axis)
+        if logits is None:
+            start, stop, bins = cfg.tx_support if axis == "tx" else cfg.ty_support
+            support = np.linspace(start, stop, bins)
+            logits = gaussian_grid(float(d.mean[i]), float(d.cov[i, i]), support)
+            info["grid_D" + suffix] = "gaussian"
+        else:
+            info["grid_D" + suffix] = axis
+        volume = s.grids.get("txy")
+        if isinstance(volume, ScoreGrid2D):
+            profile = scan_matcher_profile(volume, logits.support, axis)
+            info["grid_S" + suffix] = "txy"
+        else:
+            profile = gaussian_grid(float(s.mean[i]), float(s.cov[i, i]), logits.support)
+            info["grid_S" + suffix] = "gaussian"
+        c_s = confidence(profile.logits, cfg.tau_s)
+        c_d = confidence(logits.logits, cfg.tau_d)
+        w_s, w_d = complementary_weights(c_s, c_d, cfg.tau_w)
+        info.update(
+            {f"c_S{suffix}": c_s, f"c_D{suffix}": c_d, f"w_S{suffix}": w_s, f"w_D{suffix}": w_d}
+        )
+        return w_s, w_d
