@@ -4,12 +4,15 @@ import numpy as np
 import pytest
 from test_env_replay import write_log
 
+import fusionodom  # noqa: F401  (registers the built-in fusers)
 from fusionodom.core import Estimate, invalid_estimate
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.envs import PipelineAgent, RadarReplayEnv, scan_of
 from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
 from fusionodom.pipeline import Pipeline
 from fusionodom.radar import CartesianGeometry, polar_to_cartesian
+from fusionodom.registry import create_fuser
 
 
 class Centroid:
@@ -49,8 +52,25 @@ class First:
         return invalid_estimate(self.name, "nothing valid")
 
 
-def _pipeline():
-    return Pipeline(estimators={"centroid": Centroid()}, fuser=First())
+class Speed:
+    """Cheap deterministic forward-only estimator (θ unobserved), like a Doppler one."""
+
+    name = "speed"
+
+    def estimate(self, previous, current):
+        if previous is None:
+            return invalid_estimate(self.name, "first scan")
+        tx = 0.5 + float(current.power.mean()) / 255.0
+        return Estimate(mean=[tx, 0.0, 0.0], cov=np.diag([0.05, 0.2, UNOBSERVED_VARIANCE]),
+                        name=self.name)
+
+
+def _pipeline(fuser="first"):
+    if fuser == "first":
+        return Pipeline(estimators={"centroid": Centroid()}, fuser=First())
+    # The built-in fusers refer to estimators by name: give the cheap ones those names.
+    return Pipeline(estimators={"correlative": Centroid(), "doppler": Speed()},
+                    fuser=create_fuser(fuser))
 
 
 def _replay(env, agent, options):
@@ -67,12 +87,16 @@ def _replay(env, agent, options):
             return np.array(relative), np.array(poses), info
 
 
-@pytest.mark.parametrize("scan_in_info", [True, False])
-def test_agent_equals_pipeline_run(tmp_path, scan_factory, scan_in_info):
+@pytest.mark.parametrize(
+    ("fuser", "scan_in_info"),
+    [("first", True), ("first", False), ("none", True), ("softmax", True), ("kalman", True),
+     ("pose-graph", True)],
+)
+def test_agent_equals_pipeline_run(tmp_path, scan_factory, fuser, scan_in_info):
     log = write_log(tmp_path / "log", scan_factory, n=7, rel=np.tile([1.0, 0.0, 0.0], (6, 1)))
-    traj = _pipeline().run(RadarLog(log), progress=False)
+    traj = _pipeline(fuser).run(RadarLog(log), progress=False)
     env = RadarReplayEnv(logs=[log], scan_in_info=scan_in_info)
-    agent = PipelineAgent(_pipeline())
+    agent = PipelineAgent(_pipeline(fuser))
     relative, decoded, info = _replay(env, agent, {"start": 0})
     np.testing.assert_array_equal(relative, traj.relative)  # bit-identical pipeline output
     # The env's decoded action differs from it by at most the rounding of ÷scale then ×scale.
@@ -83,7 +107,7 @@ def test_agent_equals_pipeline_run(tmp_path, scan_factory, scan_in_info):
     np.testing.assert_array_equal(relative2, traj.relative)
     # An episode from a later start equals Pipeline.run on that suffix of the log.
     relative3, _, _ = _replay(env, agent, {"start": 3})
-    suffix = _pipeline().run(list(RadarLog(log))[3:], progress=False)
+    suffix = _pipeline(fuser).run(list(RadarLog(log))[3:], progress=False)
     np.testing.assert_array_equal(relative3, suffix.relative)
 
 
