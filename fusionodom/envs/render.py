@@ -59,7 +59,9 @@ def render_frame(
     frame = np.ascontiguousarray(np.repeat(gray[:, :, None], 3, axis=2))
     to_current = inverse(np.asarray(anchor, dtype=np.float64))
     thickness = max(1, geometry.size // 256)
-    for poses, colour in ((ground_truth, GT_COLOUR), (agent, AGENT_COLOUR)):
+    # Ground truth first and wider, so the agent's line stays visible on top of it.
+    for poses, colour, width in ((ground_truth, GT_COLOUR, 3 * thickness),
+                                 (agent, AGENT_COLOUR, thickness)):
         if poses is None:
             continue
         p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
@@ -67,7 +69,7 @@ def render_frame(
             continue
         pts = _pixels(compose(to_current, p), geometry)
         if pts.shape[0] >= 2:
-            cv2.polylines(frame, [pts], isClosed=False, color=colour, thickness=thickness,
+            cv2.polylines(frame, [pts], isClosed=False, color=colour, thickness=width,
                           lineType=cv2.LINE_AA, shift=4)
         cv2.circle(frame, tuple(int(v) for v in pts[-1, 0]), 2 * thickness * 16, colour,
                    thickness, cv2.LINE_AA, shift=4)
