@@ -72,6 +72,10 @@ def test_check_env_passes_without_warnings(log_dir, form, dtype):
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         check_env(env.unwrapped)
+        # Gymnasium's passive checker (on by default in make) stays quiet over an episode.
+        env.reset(seed=1, options={"start": 0})
+        while not any(env.step(env.action_space.sample())[2:4]):
+            pass
     forms = (form,) if isinstance(form, str) else form
     assert set(env.observation_space.spaces) == {*forms, "dt"}
     env.close()
