@@ -1,0 +1,120 @@
+"""Compare several pipelines on one log, computing each estimator only once.
+
+Methods that share an estimator (say ``correlative`` under the softmax, Kalman and
+pose-graph fusers) see the very same estimates: the first pipeline that needs an
+estimator runs it and records its answers, later ones replay them. So a comparison
+costs one pass of each estimator plus one cheap pass per fuser, and differences
+between rows come from the fusers alone.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+
+from fusionodom.core import Estimate, RadarScan
+from fusionodom.estimators.base import Estimator
+from fusionodom.io import RadarLog
+from fusionodom.pipeline.config import PipelineConfig
+from fusionodom.pipeline.evaluation import evaluate
+from fusionodom.pipeline.pipeline import Pipeline
+from fusionodom.pipeline.trajectory import Trajectory, ground_truth_trajectory
+from fusionodom.registry import create_estimator, create_fuser
+
+__all__ = ["MethodResult", "compare", "format_table"]
+
+
+class _Recorded:
+    """Runs an estimator once per scan pair and replays the answer afterwards."""
+
+    def __init__(self, inner: Estimator, store: dict[tuple[int | None, int], Estimate]) -> None:
+        self.inner = inner
+        self.name = getattr(inner, "name", "estimator")
+        self.store = store
+
+    def estimate(self, previous: RadarScan | None, current: RadarScan) -> Estimate:
+        key = (None if previous is None else previous.timestamp, current.timestamp)
+        if key not in self.store:
+            self.store[key] = self.inner.estimate(previous, current)
+        return self.store[key]
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """One row of a comparison.
+
+    Attributes:
+        name: the method's label.
+        config: its pipeline configuration.
+        trajectory: its trajectory.
+        metrics: :func:`~fusionodom.pipeline.evaluation.evaluate` output, or ``None``
+            without ground truth.
+    """
+
+    name: str
+    config: PipelineConfig
+    trajectory: Trajectory
+    metrics: dict[str, object] | None
+
+
+def compare(
+    log: RadarLog,
+    methods: Mapping[str, PipelineConfig],
+    *,
+    progress: bool = True,
+    step: int = 1,
+    max_scans: int | None = None,
+) -> list[MethodResult]:
+    """Run every method on ``log`` and score it against the log's ground truth.
+
+    Estimators are shared between methods when their name and options agree.
+    """
+    stores: dict[tuple[str, str], dict] = {}
+    instances: dict[tuple[str, str], _Recorded] = {}
+    gt = ground_truth_trajectory(log) if log.has_ground_truth else None
+    results = []
+    for label, cfg in methods.items():
+        ests = {}
+        for n in cfg.estimators:
+            opts = dict(cfg.estimator_options.get(n, {}))
+            key = (n, repr(sorted(opts.items())))
+            if key not in instances:
+                stores[key] = {}
+                instances[key] = _Recorded(create_estimator(n, **opts), stores[key])
+            ests[n] = instances[key]
+        pipe = Pipeline(
+            estimators=ests,
+            fuser=create_fuser(cfg.fuser, **dict(cfg.fuser_options)),
+            prior=cfg.prior,
+            name=label,
+        )
+        traj = pipe.run(log, progress=progress, max_scans=max_scans)
+        metrics = evaluate(gt, traj, step=step) if gt is not None else None
+        results.append(MethodResult(label, cfg, traj, metrics))
+    return results
+
+
+def format_table(results: list[MethodResult]) -> str:
+    """A fixed-width table like the paper's Table II (one row per method)."""
+    head = (
+        f"{'method':30s} {'trans. err %':>12s} {'rot. err deg/km':>16s} "
+        f"{'catastrophic':>12s} {'frames':>7s}"
+    )
+    lines = [head, "-" * len(head)]
+
+    def num(v: object, fmt: str) -> str:
+        return (
+            "n/a"
+            if v is None or (isinstance(v, float) and not math.isfinite(v))
+            else format(v, fmt)
+        )
+
+    for r in results:
+        m = r.metrics or {}
+        lines.append(
+            f"{r.name:30s} {num(m.get('translation_error_pct'), '.2f'):>12s} "
+            f"{num(m.get('rotation_error_deg_per_km'), '.2f'):>16s} "
+            f"{num(m.get('catastrophic_frames'), 'd'):>12s} {num(m.get('frames'), 'd'):>7s}"
+        )
+    return "\n".join(lines)
