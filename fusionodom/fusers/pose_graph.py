@@ -7,7 +7,12 @@ covariance, wrapped in a robust kernel (Cauchy by default, or Huber), so one wro
 estimate is down-weighted instead of averaged in. The covariance is converted from the
 estimate's parameters ``(t_x, t_y, θ)`` to GTSAM's tangent space at the measurement
 (``Σ_ξ = Gᵀ Σ G``, ``G = blockdiag(R(θ), 1)``). A component an estimator cannot observe
-(variance ``UNOBSERVED_VARIANCE``) makes that factor very weak along it.
+(variance ≥ ``UNOBSERVED_VARIANCE / 10``) gets variance :data:`WEAK_VARIANCE` and no
+correlation in its factor: very weak, but without the 1e6 that would make the system
+numerically singular. Which components are observed is tracked: an output component
+that no estimate observed in the current step (with smoothness: in any step since
+:meth:`reset`, as the smoothness factors carry the twist forward) is reported with
+variance ``UNOBSERVED_VARIANCE`` and no correlation.
 
 Constant-velocity smoothness (optional, on by default): a factor on ``X_{k-2}, X_{k-1},
 X_k`` with error ``log(X_{k-1}⁻¹ X_k) / dt_k − log(X_{k-2}⁻¹ X_{k-1}) / dt_{k-1}``, the
@@ -40,7 +45,7 @@ from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.errors import ConfigError, EstimatorError
 from fusionodom.fusers.config import build_config
-from fusionodom.fusers.selection import usable_estimates
+from fusionodom.fusers.selection import observed_mask, usable_estimates
 from fusionodom.geometry import exp, log
 from fusionodom.registry import register_fuser
 
@@ -48,6 +53,7 @@ __all__ = [
     "PoseGraphConfig",
     "PoseGraphFuser",
     "ROBUST_KERNELS",
+    "WEAK_VARIANCE",
     "robust_noise",
     "smoothness_factor",
     "tangent_covariance",
@@ -57,8 +63,13 @@ __all__ = [
 #: Robust kernels and their default thresholds (95 % asymptotic efficiency constants).
 ROBUST_KERNELS: Mapping[str, float | None] = {"cauchy": 2.3849, "huber": 1.345, "none": None}
 
-# Prior sigma on the first pose: fixes the gauge, not a measurement.
-_ANCHOR_SIGMA = 1e-6
+# Prior sigma on the first pose: fixes the gauge, not a measurement (relative poses do
+# not depend on it). Not tighter, to keep the information matrix well conditioned.
+_ANCHOR_SIGMA = 1e-3
+
+#: Variance (m², rad²) a factor gets along a component its estimator cannot observe:
+#: "very weak" (σ = 10 m or rad) yet well conditioned next to σ ~ 1 cm measurements.
+WEAK_VARIANCE = 1e2
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -212,12 +223,20 @@ class PoseGraphFuser:
         """Forget the graph; the next update starts a new one at the identity."""
         params = gtsam.ISAM2Params()
         params.relinearizeSkip = 1
-        params.setRelinearizeThreshold(1e-4)
+        params.setRelinearizeThreshold(1e-6)
         params.findUnusedFactorSlots = True  # reuse slots of marginalised factors
+        # QR, not Cholesky: stretches driven on Doppler alone (θ weak for many steps)
+        # make Cholesky report an indeterminate system.
+        params.setFactorization("QR")
+        # Propagate every change of the solution (the default stops below 1e-3).
+        gauss_newton = gtsam.ISAM2GaussNewtonParams()
+        gauss_newton.setWildfireThreshold(0.0)
+        params.setOptimizationParams(gauss_newton)
         self._smoother = gtsam.IncrementalFixedLagSmoother(float(self.config.window - 1), params)
         self._k = 0
         self._last_rel: NDArray[np.float64] | None = None
         self._last_dt = 0.0
+        self._ever_observed = np.zeros(3, dtype=bool)
 
     @property
     def poses(self) -> NDArray[np.float64]:
@@ -252,11 +271,16 @@ class PoseGraphFuser:
         guess = self._initial_guess(usable, dt)
         values.insert(X(k), previous.compose(gtsam.Pose2(*guess)))
         stamps[X(k)] = float(k)
+        observed = np.zeros(3, dtype=bool)
         for e in usable.values():
-            noise = robust_noise(tangent_covariance(e.mean, e.cov), cfg.robust_kernel, cfg.robust_k)
+            obs = observed_mask(e.cov)
+            observed |= obs
+            weak = np.diag(np.where(obs, 0.0, WEAK_VARIANCE))
+            cov = np.where(np.outer(obs, obs), e.cov, 0.0) + weak
+            noise = robust_noise(tangent_covariance(e.mean, cov), cfg.robust_kernel, cfg.robust_k)
             graph.add(gtsam.BetweenFactorPose2(X(k - 1), X(k), gtsam.Pose2(*e.mean), noise))
         if not usable:
-            coast = gtsam.noiseModel.Isotropic.Variance(3, UNOBSERVED_VARIANCE)
+            coast = gtsam.noiseModel.Isotropic.Variance(3, WEAK_VARIANCE)
             graph.add(gtsam.BetweenFactorPose2(X(k - 1), X(k), gtsam.Pose2(*guess), coast))
         if cfg.smoothness and k >= 2:
             graph.add(smoothness_factor((X(k - 2), X(k - 1), X(k)), self._last_dt, dt,
@@ -278,6 +302,11 @@ class PoseGraphFuser:
         mean = _pose(rel)
         cov = _positive_definite(parameter_covariance(mean, H @ joint @ H.T))
         self._last_rel, self._last_dt = mean, dt
+        self._ever_observed |= observed
+        known = self._ever_observed if cfg.smoothness else observed
+        for j in np.flatnonzero(~known):
+            cov[j, :] = cov[:, j] = 0.0
+            cov[j, j] = UNOBSERVED_VARIANCE
         if not usable:
             return invalid_estimate(self.name, "no valid estimate to fuse (graph coasted)")
         info: dict[str, object] = {
@@ -285,8 +314,9 @@ class PoseGraphFuser:
         }
         for name, e in usable.items():
             # Whitened residual of each estimate at the solution: large = down-weighted.
-            r = gtsam.Pose2.Logmap(gtsam.Pose2(*e.mean).between(rel))
-            sigma = tangent_covariance(e.mean, e.cov)
+            obs = observed_mask(e.cov)
+            r = gtsam.Pose2.Logmap(gtsam.Pose2(*e.mean).between(rel))[obs]
+            sigma = tangent_covariance(e.mean, e.cov)[np.ix_(obs, obs)]
             info[f"residual_{name}"] = float(np.sqrt(r @ np.linalg.solve(sigma, r)))
         return Estimate(mean=mean, cov=cov, name=self.name, info=info)
 
