@@ -13,12 +13,62 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
-from scipy.ndimage import gaussian_filter1d
+import torch
+import torch.nn.functional as nnf
+from numpy.typing import ArrayLike, NDArray
+from scipy.fft import next_fast_len
 
 from fusionodom.core import RadarScan
 
-__all__ = ["denoise_profiles", "pair_shifts", "neighbour_shifts", "ZigzagDetection", "detect_chirp"]
+__all__ = [
+    "denoise_profiles",
+    "denoise_profiles_tensor",
+    "pair_shifts",
+    "row_pair_shifts",
+    "neighbour_shifts",
+    "ZigzagDetection",
+    "detect_chirp",
+]
+
+
+def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
+    """Smooth copy of each row approximating a Gaussian of σ = ``sigma_bins``.
+
+    The floor varies slowly, so it is the linear interpolation of block means over
+    blocks of ``b = 2σ`` bins: box(b) ∗ triangle(b) is the quadratic B-spline, a close
+    approximation of a Gaussian with variance b²/12 + b²/6 = b²/4 = σ². It costs a few
+    per cent of a full-resolution 121-tap convolution (the hot path of the Doppler
+    estimator). Rows shorter than four blocks use the exact Gaussian.
+    """
+    a, n = x.shape
+    b = max(2, int(round(2.0 * sigma_bins)))
+    if n < 4 * b:
+        r = max(1, int(np.ceil(3 * sigma_bins)))
+        k = torch.exp(-0.5 * (torch.arange(-r, r + 1, dtype=x.dtype) / max(sigma_bins, 1e-3)) ** 2)
+        xp = nnf.pad(x[:, None], (r, r), mode="replicate")
+        return nnf.conv1d(xp, (k / k.sum())[None, None])[:, 0]
+    m = n // b
+    blocks = x[:, : m * b].reshape(a, m, b).mean(-1)
+    if n > m * b:  # the tail shorter than a block joins as one more (partial) block
+        blocks = torch.cat([blocks, x[:, m * b :].mean(-1, keepdim=True)], dim=1)
+    # Block centres sit at (j + 0.5)·b − 0.5 in bin coordinates: align_corners=False
+    # interpolation places them there and holds the end values beyond the outer centres.
+    up = nnf.interpolate(
+        blocks[:, None], size=blocks.shape[-1] * b, mode="linear", align_corners=False
+    )
+    return up[:, 0, :n]
+
+
+def denoise_profiles_tensor(
+    x: torch.Tensor, sigma_bins: float = 15.0, z_q: float = 2.5
+) -> torch.Tensor:
+    """Cen-2018-style denoising of ``(A, B)`` float rows (torch; see :func:`denoise_profiles`)."""
+    hp = x - _floor(x, sigma_bins)
+    # Noise σ from the values below the floor: targets only add power, so the lower half
+    # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
+    sigma = hp.clamp(max=0.0).square().mean(-1, keepdim=True).mul(2.0).sqrt()
+    thr = z_q * sigma.clamp_min(1e-6)
+    return hp.masked_fill_(hp <= thr, 0.0)
 
 
 def denoise_profiles(
@@ -27,14 +77,83 @@ def denoise_profiles(
     """Cen-2018-style denoising of polar rows.
 
     Removes each row's slowly varying floor (a Gaussian-smoothed copy, ``sigma_bins``),
-    then keeps only what stands more than ``z_q`` robust standard deviations above the
-    row's noise, so cross-correlation sees the reflectors rather than the noise floor.
+    then keeps only what stands more than ``z_q`` noise standard deviations above it
+    (σ estimated from the values below the floor), so cross-correlation sees the
+    reflectors rather than the noise floor.
     """
-    p = np.asarray(power, dtype=np.float32)
-    hp = p - gaussian_filter1d(p, sigma_bins, axis=-1, mode="nearest")
-    mad = np.median(np.abs(hp - np.median(hp, axis=-1, keepdims=True)), axis=-1, keepdims=True)
-    thr = z_q * 1.4826 * np.maximum(mad, 1e-6)
-    return np.where(hp > thr, hp, 0.0).astype(np.float32)
+    x = torch.from_numpy(np.ascontiguousarray(power, dtype=np.float32))
+    squeeze = x.ndim == 1
+    out = denoise_profiles_tensor(
+        x[None] if squeeze else x.reshape(-1, x.shape[-1]), sigma_bins, z_q
+    )
+    out = out[0] if squeeze else out.reshape(x.shape)
+    return out.numpy()
+
+
+def row_pair_shifts(
+    profiles: torch.Tensor | ArrayLike,
+    first: ArrayLike,
+    second: ArrayLike,
+    max_lag: int,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """Range shift of row ``second[k]`` relative to row ``first[k]`` of ``profiles`` (bins).
+
+    Each row is Fourier transformed once (one batched ``rfft``), however many pairs it
+    belongs to, so matching every neighbouring pair of a scan costs one forward
+    transform per row and one inverse per pair. Semantics as :func:`pair_shifts`.
+    """
+    x = (
+        profiles
+        if isinstance(profiles, torch.Tensor)
+        else torch.from_numpy(np.ascontiguousarray(profiles, dtype=np.float32))
+    )
+    fi = np.asarray(first, dtype=np.int64)
+    se = np.asarray(second, dtype=np.int64)
+    lag = int(max_lag)
+    nfft = next_fast_len(x.shape[-1] + lag + 1, real=True)
+    spec = torch.fft.rfft(x, nfft, dim=-1)
+    energy = x.square().sum(-1)
+    if fi.size and np.all(se == fi + 1) and np.all(np.diff(fi) == 1):
+        # Consecutive rows (the usual case): slices instead of gathers.
+        s0, s1 = int(fi[0]), int(fi[-1]) + 1
+        prod = torch.conj(spec[s0:s1]) * spec[s0 + 1 : s1 + 1]
+        ea, eb = energy[s0:s1], energy[s0 + 1 : s1 + 1]
+    else:
+        i, j = torch.from_numpy(fi), torch.from_numpy(se)
+        prod = torch.conj(spec[i]) * spec[j]
+        ea, eb = energy[i], energy[j]
+    # corr[k] = Σ_r a[r] · b[r + k]: its peak is at the shift of b relative to a.
+    corr = torch.fft.irfft(prod, nfft, dim=-1)
+    window = torch.cat([corr[:, nfft - lag :], corr[:, : lag + 1]], dim=1)
+    lags = torch.arange(-lag, lag + 1)
+    norm = (ea * eb).sqrt()
+    window = window / norm.clamp_min(1e-12)[:, None]
+    w = window.shape[-1]
+    k = window.argmax(-1)
+    rows = torch.arange(window.shape[0])
+    peak = window[rows, k]
+    ym = window[rows, (k - 1).clamp(0, w - 1)]
+    yp = window[rows, (k + 1).clamp(0, w - 1)]
+    denom = ym - 2 * peak + yp
+    ok = (denom < 0) & (k > 0) & (k < w - 1)
+    delta = torch.where(ok, 0.5 * (ym - yp) / torch.where(ok, denom, -1.0), 0.0).clamp(-0.5, 0.5)
+    shift = lags[k].to(window.dtype) + delta
+    # Ambiguity: the best *other local maximum* more than 2 bins from the peak. The
+    # shoulder of a broad main lobe (extended targets) is not a rival alignment.
+    far = (lags[None, :] - lags[k][:, None]).abs() > 2
+    inner = window[:, 1:-1]
+    is_max = torch.zeros_like(window, dtype=torch.bool)
+    is_max[:, 1:-1] = (inner > window[:, :-2]) & (inner >= window[:, 2:])
+    second_peak = torch.where(far & is_max, window, -torch.inf).amax(-1)
+    second_peak = torch.where(torch.isfinite(second_peak), second_peak, 0.0)
+    dead = norm <= 1e-12
+    shift = torch.where(dead, 0.0, shift)
+    peak = torch.where(dead, 0.0, peak)
+    return (
+        shift.double().numpy(),
+        peak.double().numpy(),
+        second_peak.double().numpy(),
+    )
 
 
 def pair_shifts(
@@ -48,39 +167,16 @@ def pair_shifts(
 
     Returns:
         ``(shift, peak, second)``: the shift (bins), the normalised correlation at the
-        peak (≤ 1), and the best correlation more than 2 bins away from the peak (for
-        ambiguity tests). Rows with no energy get shift 0 and peak 0.
+        peak (≤ 1), and the best other local maximum of the correlation more than 2 bins
+        away from the peak (0 if none; for ambiguity tests: a rival alignment, not the
+        shoulder of a broad main lobe). Rows with no energy get shift 0 and peak 0.
 
     """
     a = np.asarray(a, dtype=np.float32)
     b = np.asarray(b, dtype=np.float32)
-    n = a.shape[-1] + max_lag + 1
-    nfft = 1 << int(np.ceil(np.log2(n)))
-    fa = np.fft.rfft(a, nfft, axis=-1)
-    fb = np.fft.rfft(b, nfft, axis=-1)
-    corr = np.fft.irfft(np.conj(fa) * fb, nfft, axis=-1)
-    lags = np.arange(-max_lag, max_lag + 1)
-    window = corr[..., lags % nfft]
-    norm = np.sqrt(np.sum(a * a, axis=-1) * np.sum(b * b, axis=-1))
-    window = window / np.maximum(norm, 1e-12)[..., None]
-    k = np.argmax(window, axis=-1)
-    rows = np.arange(window.shape[0])
-    peak = window[rows, k]
-    km = np.clip(k - 1, 0, window.shape[-1] - 1)
-    kp = np.clip(k + 1, 0, window.shape[-1] - 1)
-    ym, yp = window[rows, km], window[rows, kp]
-    denom = ym - 2 * peak + yp
-    with np.errstate(divide="ignore", invalid="ignore"):
-        delta = np.where(
-            (denom < 0) & (k > 0) & (k < window.shape[-1] - 1), 0.5 * (ym - yp) / denom, 0.0
-        )
-    shift = lags[k] + np.clip(delta, -0.5, 0.5)
-    far = np.abs(lags[None, :] - lags[k][:, None]) > 2
-    second = np.where(far, window, -np.inf).max(axis=-1)
-    dead = norm <= 1e-12
-    shift = np.where(dead, 0.0, shift)
-    peak = np.where(dead, 0.0, peak)
-    return shift.astype(np.float64), peak.astype(np.float64), second.astype(np.float64)
+    n = a.shape[0]
+    both = torch.from_numpy(np.concatenate([a, b], axis=0))
+    return row_pair_shifts(both, np.arange(n), np.arange(n, 2 * n), max_lag)
 
 
 def neighbour_shifts(

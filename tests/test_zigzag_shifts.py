@@ -1,0 +1,97 @@
+"""Range-shift measurement between polar rows (fusionodom.radar.zigzag), against references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.ndimage import gaussian_filter1d
+
+from fusionodom.radar.zigzag import (
+    _floor,
+    denoise_profiles,
+    pair_shifts,
+    row_pair_shifts,
+)
+
+
+def pulses(n, centres, width=2.0, amps=None):
+    r = np.arange(n)[None, :]
+    c = np.asarray(centres, float)[:, None]
+    a = np.ones(len(centres)) if amps is None else np.asarray(amps, float)
+    return (a[:, None] * np.exp(-0.5 * ((r - c) / width) ** 2)).sum(0)
+
+
+def test_floor_matches_a_gaussian_filter_in_the_interior():
+    n = 3000
+    smooth = 30 * np.sin(np.arange(n) / 150.0) + np.linspace(0, 20, n)
+    x = np.stack([smooth, smooth[::-1]]).astype(np.float32)
+    ref = gaussian_filter1d(x.astype(np.float64), 15.0, axis=1, mode="nearest")
+    got = _floor(torch.from_numpy(x), 15.0).numpy()
+    inner = slice(60, n - 60)
+    # The quadratic B-spline of the same variance: within 1 % on a smooth floor.
+    assert np.abs(got - ref)[:, inner].max() < 0.01 * np.ptp(x)
+    # Under sharp targets the decimated filter is not shift invariant: it deviates from
+    # the Gaussian by a fraction of the (already small) smoothed target, never by more
+    # than a small fraction (< 8 %) of the target itself.
+    spikes = 60 * pulses(n, [700, 1400, 1417, 2300], width=2)
+    y = (smooth + spikes)[None].astype(np.float32)
+    ref = gaussian_filter1d(y.astype(np.float64), 15.0, axis=1, mode="nearest")
+    got = _floor(torch.from_numpy(y), 15.0).numpy()
+    assert np.abs(got - ref)[:, inner].max() < 0.08 * spikes.max()
+
+
+def test_floor_short_rows_use_the_exact_gaussian():
+    x = np.random.default_rng(1).random((3, 50)).astype(np.float32)
+    ref = gaussian_filter1d(x.astype(np.float64), 15.0, axis=1, mode="nearest", truncate=3.0)
+    np.testing.assert_allclose(_floor(torch.from_numpy(x), 15.0).numpy(), ref, atol=2e-2)
+
+
+def test_denoise_keeps_targets_and_drops_noise():
+    rng = np.random.default_rng(2)
+    n = 4000
+    noise = rng.standard_normal((50, n)) * 0.05 + 0.3
+    targets = pulses(n, [500, 1500, 2500, 3500], width=2.0) * 0.8
+    out = denoise_profiles(noise + targets[None])
+    assert out.shape == (50, n) and out.dtype == np.float32
+    on = np.zeros(n, bool)
+    for c in (500, 1500, 2500, 3500):
+        on[c - 1 : c + 2] = True
+    assert (out[:, on] > 0).mean() > 0.99
+    # Gaussian noise above 2.5 σ: 0.6 % of the bins (the pulse shoulders add a little).
+    assert (out[:, ~on] > 0).mean() < 0.015
+
+
+@pytest.mark.parametrize("shift", [-7.3, -0.4, 0.0, 2.25, 11.8])
+def test_pair_shifts_sign_and_sub_bin_accuracy(shift):
+    n = 512
+    centres = np.array([60.0, 150.0, 260.0, 400.0])
+    a = pulses(n, centres, width=2.5, amps=[1, 0.6, 0.8, 0.5])
+    b = pulses(n, centres + shift, width=2.5, amps=[1, 0.6, 0.8, 0.5])  # b(r) = a(r − shift)
+    s, peak, second = pair_shifts(a[None], b[None], max_lag=20)
+    assert s[0] == pytest.approx(shift, abs=0.05)
+    assert peak[0] > 0.99
+    assert second[0] < 0.5 * peak[0]
+
+
+def test_row_pair_shifts_slices_equal_gathers():
+    rng = np.random.default_rng(3)
+    prof = np.maximum(rng.standard_normal((9, 300)) - 1.5, 0).astype(np.float32)
+    i = np.arange(8)
+    fast = row_pair_shifts(prof, i, i + 1, 15)
+    order = np.array([3, 0, 7, 1, 2, 4, 6, 5])
+    slow = row_pair_shifts(prof, order, order + 1, 15)
+    for f, s in zip(fast, slow, strict=True):
+        np.testing.assert_allclose(f[order], s, rtol=1e-6, atol=1e-6)
+
+
+def test_second_peak_is_a_rival_alignment_not_the_main_lobe_shoulder():
+    n = 400
+    broad = pulses(n, [200.0], width=12.0)
+    _, peak, second = pair_shifts(broad[None], broad[None], max_lag=30)
+    assert peak[0] == pytest.approx(1.0, abs=1e-4) and second[0] < 0.05
+    # Two identical pulses 10 bins apart: shifting by ±10 aligns one of them.
+    two = pulses(n, [200.0, 210.0], width=1.5)
+    one = pulses(n, [200.0], width=1.5)
+    _, peak, second = pair_shifts(one[None], two[None], max_lag=30)
+    assert second[0] > 0.95 * peak[0]
