@@ -10,7 +10,7 @@ from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.envs import PipelineAgent, RadarReplayEnv, scan_of
 from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
-from fusionodom.pipeline import Pipeline
+from fusionodom.pipeline import Pipeline, PipelineConfig
 from fusionodom.radar import CartesianGeometry, polar_to_cartesian
 from fusionodom.registry import create_fuser
 
@@ -135,3 +135,30 @@ def test_scan_of_and_bad_info(tmp_path, scan_factory):
         PipelineAgent(_pipeline()).act(obs, {"log": str(log)})
     with pytest.raises(ConfigError, match="Pipeline"):
         PipelineAgent(object())
+
+
+@pytest.fixture(scope="module")
+def sim_log(tmp_path_factory):
+    from fusionodom.sim import SensorConfig, write_log
+
+    path = tmp_path_factory.mktemp("sim") / "log"
+    # Small enough to be quick, large enough for the Doppler estimator to answer.
+    write_log(path, route="mixed", duration_s=2.0, seed=5,
+              sensor=SensorConfig(num_azimuths=128, num_bins=512, bin_size_m=0.25))
+    return path
+
+
+@pytest.mark.parametrize("fuser", ["softmax", "kalman", "pose-graph"])
+def test_agent_equals_pipeline_run_with_built_in_estimators(sim_log, fuser):
+    config = PipelineConfig(estimators=("correlative", "doppler"), fuser=fuser,
+                            estimator_options={"correlative": {"cart_pixels": 64}})
+    traj = Pipeline.from_config(config).run(RadarLog(sim_log), progress=False)
+    env = RadarReplayEnv(logs=[sim_log], observation="doppler")
+    relative, decoded, info = _replay(env, PipelineAgent(Pipeline.from_config(config)),
+                                      {"start": 0})
+    assert relative.shape == traj.relative.shape == (len(RadarLog(sim_log)) - 1, 3)
+    for name in ("correlative", "doppler"):  # both built-ins really took part
+        assert np.isfinite(traj.estimates[name]).all()
+    np.testing.assert_array_equal(relative, traj.relative)
+    np.testing.assert_allclose(decoded, traj.relative, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(info["agent_pose"], traj.poses[-1], rtol=0, atol=1e-12)

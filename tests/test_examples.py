@@ -11,7 +11,7 @@ import fusionodom
 from fusionodom.registry import ESTIMATORS
 
 EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
-TINY_SENSOR = ["--azimuths", "64", "--bins", "256", "--bin-size", "0.5"]
+TINY_SENSOR = ["--azimuths", "128", "--bins", "512", "--bin-size", "0.25"]
 
 
 def load(name):
@@ -27,7 +27,7 @@ def sim_log(tmp_path_factory):
 
     path = tmp_path_factory.mktemp("sim") / "log"
     write_log(path, route="campus", duration_s=2.0, seed=3,
-              sensor=SensorConfig(num_azimuths=64, num_bins=256, bin_size_m=0.5))
+              sensor=SensorConfig(num_azimuths=128, num_bins=512, bin_size_m=0.25))
     return path
 
 
@@ -57,7 +57,7 @@ def test_replay_real_log(tmp_path, capsys, source, sim_log):
         assert "first scan of the episode" in text and "1 steps" in text
         assert "end of log" in text
     else:
-        assert "64 azimuths × 256 bins" in text
+        assert "128 azimuths × 512 bins" in text
         assert re.search(r"step 3: scored scan 2 answer \[.*\] reward -\d", text)
         assert "drift" in text and "--max-steps" in text
 
