@@ -322,3 +322,17 @@ def test_render_draws_ground_truth_and_agent_trajectories(tmp_path, scan_factory
     assert frame[50, 5].max() == 0 and frame[60, 60].max() == 0  # the empty scan stays black
     with pytest.warns(UserWarning, match="render_mode"):
         RadarReplayEnv(logs=[log]).render()
+
+
+def test_registration_is_idempotent(log_dir):
+    import importlib
+
+    import fusionodom.envs
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        importlib.reload(fusionodom.envs)  # a second registration would warn
+    spec = gymnasium.spec(ENV_ID)
+    assert spec.entry_point == "fusionodom.envs.replay:RadarReplayEnv"
+    env = gymnasium.make(ENV_ID, logs=str(log_dir))
+    assert isinstance(env.unwrapped, RadarReplayEnv)
