@@ -1,0 +1,287 @@
+"""The decoupled Fourier correlative matcher as a pure, batched, differentiable function.
+
+Given two batches of Cartesian scans (``(B, N, N)``, forward up, right to the right),
+:func:`match_images` returns the relative pose of the current scans in the previous
+scans' frames and the score surfaces behind it:
+
+1. prepare: remove the mean and taper radially (:mod:`.window`);
+2. rotation: polar log-magnitude spectra, circular correlation over angle
+   (:mod:`.fourier_rotation`), giving θ modulo π;
+3. translation: rotate the current scan by θ and by θ + π (:mod:`.warp`), correlate
+   each with the previous scan by FFT (:mod:`.translation`) and keep the branch with the
+   higher correlation peak (this resolves the 180° ambiguity);
+4. sub-pixel refinement of both peaks (:mod:`.peaks`).
+
+Everything is a torch operation on the inputs, so gradients flow from the pose back to
+the images (and to a mask multiplied into them); only the integer arg-max choices are
+piecewise constant. Per-scan work (steps 1–2 and the spectrum) is split out as
+:func:`scan_features` so that callers can cache it for the next pair.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor
+
+from fusionodom.errors import ConfigError
+from fusionodom.estimators.correlation.fourier_rotation import (
+    PolarSpectrumSpec,
+    estimate_rotation,
+    polar_log_spectrum,
+)
+from fusionodom.estimators.correlation.translation import estimate_translation, translation_volume
+from fusionodom.estimators.correlation.warp import rotate_images
+from fusionodom.estimators.correlation.window import prepare_images
+
+__all__ = [
+    "MatcherSettings",
+    "ScanFeatures",
+    "MatchResult",
+    "scan_features",
+    "match_features",
+    "match_images",
+]
+
+
+@dataclass(frozen=True, kw_only=True)
+class MatcherSettings:
+    """Settings of the Fourier matcher (units in the names).
+
+    Attributes:
+        resolution_m: metres per Cartesian pixel.
+        max_translation_m: half-width of the translation search window and of ``C_xy``.
+        n_angles: rotation grid size over 180° (step ``π / n_angles``).
+        min_radius_frac, max_radius_frac: band of spatial frequencies used for the
+            rotation, as fractions of Nyquist.
+        taper_inner_frac: radius (fraction of the half-width) where the radial taper
+            starts to roll off.
+        spectrum_blur_px: σ of the Gaussian smoothing of the power spectrum before the
+            polar resampling (frequency pixels; see :mod:`.fourier_rotation`).
+        spectrum_padding: zero-padding factor of the transforms (1 or 2): 2 samples the
+            spectrum twice as finely and makes the translation correlation linear
+            instead of circular, at four times the FFT cost.
+        resolve_180: try θ and θ + π and keep the better translation peak; when
+            ``False`` θ is taken in ``[−90°, 90°)``.
+        flip_margin: θ + π (a turn of more than 90° between scans) is chosen only when
+            its ``C_xy`` peak beats the other branch's by this much (correlation
+            units): a scene symmetric under 180° (a straight tunnel) keeps the small turn.
+        temperature: τ of ``softmax(C_xy / τ)`` for the translation covariance
+            (correlation units).
+        rotation_temperature: τ of ``softmax(c / τ)`` over the rotation scores for the
+            θ variance (correlation units).
+    """
+
+    resolution_m: float
+    max_translation_m: float = 8.0
+    n_angles: int = 720
+    min_radius_frac: float = 0.04
+    max_radius_frac: float = 0.85
+    taper_inner_frac: float = 0.7
+    spectrum_blur_px: float = 0.7
+    spectrum_padding: int = 1
+    resolve_180: bool = True
+    flip_margin: float = 0.02
+    temperature: float = 0.02
+    rotation_temperature: float = 0.002
+
+    def __post_init__(self) -> None:
+        if not self.resolution_m > 0:
+            raise ConfigError(f"resolution_m must be positive, got {self.resolution_m}")
+        if not self.max_translation_m > 0:
+            raise ConfigError(f"max_translation_m must be positive, got {self.max_translation_m}")
+        if not (isinstance(self.n_angles, int) and self.n_angles >= 8):
+            raise ConfigError(f"n_angles must be an integer >= 8, got {self.n_angles!r}")
+        if not 0 <= self.min_radius_frac < self.max_radius_frac <= 1:
+            raise ConfigError(
+                "need 0 <= min_radius_frac < max_radius_frac <= 1, got "
+                f"{self.min_radius_frac}, {self.max_radius_frac}"
+            )
+        if not self.flip_margin >= 0:
+            raise ConfigError(f"flip_margin must be >= 0, got {self.flip_margin}")
+        if not 0 <= self.taper_inner_frac < 1:
+            raise ConfigError(f"taper_inner_frac must be in [0, 1), got {self.taper_inner_frac}")
+        if self.spectrum_padding not in (1, 2):
+            raise ConfigError(f"spectrum_padding must be 1 or 2, got {self.spectrum_padding!r}")
+        if not self.spectrum_blur_px >= 0:
+            raise ConfigError(f"spectrum_blur_px must be >= 0, got {self.spectrum_blur_px}")
+        if not (self.temperature > 0 and self.rotation_temperature > 0):
+            raise ConfigError("temperature and rotation_temperature must be positive")
+
+    def max_shift_px(self, size: int) -> int:
+        """Half-width ``K`` of the translation window in pixels for ``size``-pixel images."""
+        k = int(round(self.max_translation_m / self.resolution_m))
+        if not 1 <= k < size // 2:
+            raise ConfigError(
+                f"max_translation_m = {self.max_translation_m} m is {k} pixels at "
+                f"{self.resolution_m} m/px; it must be between 1 and {size // 2 - 1} pixels "
+                "for this image size (lower max_translation_m or coarsen the resolution)"
+            )
+        return k
+
+    def polar_spec(self, size: int) -> PolarSpectrumSpec:
+        """The polar spectrum sampling for ``size``-pixel images."""
+        return PolarSpectrumSpec(
+            size=self.fft_size(size),
+            n_angles=self.n_angles,
+            min_radius_frac=self.min_radius_frac,
+            max_radius_frac=self.max_radius_frac,
+            blur_px=self.spectrum_blur_px * self.spectrum_padding,
+        )
+
+    def fft_size(self, size: int) -> int:
+        """Transform size for ``size``-pixel images (with the zero padding)."""
+        return int(size) * self.spectrum_padding
+
+
+@dataclass(frozen=True, eq=False)
+class ScanFeatures:
+    """Per-scan quantities of the matcher, reusable when the scan is matched again.
+
+    Attributes:
+        prepared: ``(B, N, N)`` mean-removed, tapered image ``a``.
+        spectrum: ``(B, S, S/2+1)`` complex ``rfft2(a)`` at the transform size ``S``.
+        norm: ``(B,)`` ``‖a‖``.
+        polar: ``(B, n_r, n_angles)`` normalised polar log-magnitude spectrum.
+    """
+
+    prepared: Tensor
+    spectrum: Tensor
+    norm: Tensor
+    polar: Tensor
+
+
+@dataclass(frozen=True, eq=False)
+class MatchResult:
+    """The relative pose of a batch, with its score surfaces (torch tensors).
+
+    Poses follow ``docs/conventions.md``: the current scan in the previous scan's
+    frame, x forward, y right, θ clockwise seen from above (m, rad).
+
+    Attributes:
+        pose: ``(B, 3)`` refined ``(t_x, t_y, θ)``.
+        soft_translation: ``(B, 2)`` expectation of ``softmax(C_xy / τ)`` (m), a smooth
+            alternative to the refined peak for training.
+        translation_cov: ``(B, 2, 2)`` (m²) from the spread of ``softmax(C_xy / τ)``.
+        theta_var: ``(B,)`` (rad²) from the spread of ``softmax(c / τ_θ)``.
+        volume: ``(B, 2K+1, 2K+1)`` ``C_xy`` of the chosen branch; rows ``t_x``, columns
+            ``t_y``, both ``support`` (ascending).
+        support: ``(2K+1,)`` shift values (m).
+        rotation_scores: ``(B, n_angles)`` ``c(s)``, ``s = j·step`` in ``[0, π)``.
+        rotation_step: grid step (rad).
+        rotation_peak: ``(B,)`` max of ``c``.
+        peak: ``(B,)`` max of ``C_xy``.
+        sharpness: ``(B,)`` max of the standardised ``C_xy``.
+        branch_peaks: ``(B, 2)`` the ``C_xy`` peak for θ and θ + π (``(B, 1)`` without the test).
+        flipped: ``(B,)`` bool, whether θ + π won.
+    """
+
+    pose: Tensor
+    soft_translation: Tensor
+    translation_cov: Tensor
+    theta_var: Tensor
+    volume: Tensor
+    support: Tensor
+    rotation_scores: Tensor
+    rotation_step: float
+    rotation_peak: Tensor
+    peak: Tensor
+    sharpness: Tensor
+    branch_peaks: Tensor
+    flipped: Tensor
+
+
+def _check_images(images: Tensor, name: str) -> Tensor:
+    if images.ndim == 2:
+        images = images[None]
+    if images.ndim != 3 or images.shape[-1] != images.shape[-2]:
+        raise ConfigError(
+            f"{name} must be (B, N, N) or (N, N) square images, got {tuple(images.shape)}"
+        )
+    if not images.is_floating_point():
+        raise ConfigError(f"{name} must be a floating-point tensor, got {images.dtype}")
+    return images
+
+
+def scan_features(images: Tensor, settings: MatcherSettings) -> ScanFeatures:
+    """Per-scan features of ``(B, N, N)`` images (steps 1–2 of the matcher)."""
+    images = _check_images(images, "images")
+    a = prepare_images(images, settings.taper_inner_frac)
+    s = settings.fft_size(images.shape[-1])
+    spec = torch.fft.rfft2(a, s=(s, s))
+    polar = polar_log_spectrum(spec, settings.polar_spec(images.shape[-1]))
+    norm = a.pow(2).sum((-1, -2)).sqrt()
+    return ScanFeatures(prepared=a, spectrum=spec, norm=norm, polar=polar)
+
+
+def _spread_1d(scores: Tensor, step: float, temperature: float) -> Tensor:
+    """Variance (rad²) of ``softmax(scores / τ)`` on a circle, about its peak, + step²/12."""
+    n = scores.shape[-1]
+    p = torch.softmax(scores / temperature, dim=-1)
+    k = scores.argmax(-1)
+    j = torch.arange(n, device=scores.device)
+    # Signed circular distance (bins) to the arg-max, in [−n/2, n/2).
+    d = torch.remainder(j[None, :] - k[:, None] + n // 2, n) - n // 2
+    d = d.to(scores.dtype) * step
+    m = (p * d).sum(-1)
+    return (p * (d - m[:, None]) ** 2).sum(-1) + step * step / 12.0
+
+
+def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSettings) -> MatchResult:
+    """Match current scans against previous scans given both scans' features."""
+    if prev.prepared.shape != cur.prepared.shape:
+        raise ConfigError(
+            f"previous and current images differ in shape: {tuple(prev.prepared.shape)} vs "
+            f"{tuple(cur.prepared.shape)}"
+        )
+    b, n, _ = cur.prepared.shape
+    spec = settings.polar_spec(n)
+    rot = estimate_rotation(prev.polar, cur.polar, spec.angle_step)
+    k = settings.max_shift_px(n)
+    thetas = [rot.theta]
+    if settings.resolve_180:
+        thetas.append(torch.where(rot.theta < 0, rot.theta + torch.pi, rot.theta - torch.pi))
+    nb = len(thetas)
+    theta_all = torch.cat(thetas)  # (nb·B,)
+    rotated = rotate_images(cur.prepared.repeat(nb, 1, 1), theta_all)
+    fs = settings.fft_size(n)
+    spec_rot = torch.fft.rfft2(rotated, s=(fs, fs))
+    norm_rot = rotated.pow(2).sum((-1, -2)).sqrt()
+    vol = translation_volume(
+        prev.spectrum.repeat(nb, 1, 1), prev.norm.repeat(nb), spec_rot, norm_rot, fs, k
+    )
+    vol = vol.reshape(nb, b, 2 * k + 1, 2 * k + 1)
+    branch_peaks = vol.reshape(nb, b, -1).amax(-1).T  # (B, nb)
+    if nb > 1:
+        choice = (branch_peaks[:, 1] > branch_peaks[:, 0] + settings.flip_margin).long()
+    else:
+        choice = torch.zeros(b, dtype=torch.long, device=vol.device)
+    bi = torch.arange(b, device=vol.device)
+    volume = vol[choice, bi]
+    theta = theta_all.reshape(nb, b)[choice, bi]
+    tr = estimate_translation(volume, settings.resolution_m, settings.temperature)
+    theta_var = _spread_1d(rot.scores, rot.step, settings.rotation_temperature)
+    pose = torch.cat([tr.t, theta[:, None]], -1)
+    return MatchResult(
+        pose=pose,
+        soft_translation=tr.soft_t,
+        translation_cov=tr.cov,
+        theta_var=theta_var,
+        volume=volume,
+        support=tr.support,
+        rotation_scores=rot.scores,
+        rotation_step=rot.step,
+        rotation_peak=rot.peak,
+        peak=tr.peak,
+        sharpness=tr.sharpness,
+        branch_peaks=branch_peaks,
+        flipped=choice > 0,
+    )
+
+
+def match_images(prev: Tensor, cur: Tensor, settings: MatcherSettings) -> MatchResult:
+    """Relative pose of ``cur`` in ``prev``'s frame for ``(B, N, N)`` (or ``(N, N)``) scans."""
+    prev = _check_images(prev, "prev")
+    cur = _check_images(cur, "cur")
+    return match_features(scan_features(prev, settings), scan_features(cur, settings), settings)
