@@ -5,6 +5,7 @@ Importing the package registers the built-in estimators and fusers and the
 """
 
 import fusionodom.envs  # noqa: F401  (registers fusionodom/RadarReplay-v0)
+import fusionodom.estimators  # noqa: F401  (registration)
 import fusionodom.fusers  # noqa: F401  (registration)
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D
 from fusionodom.errors import (

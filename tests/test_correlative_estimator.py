@@ -1,0 +1,173 @@
+"""``correlative`` on synthetic scans rendered from known sensor poses."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from scipy.ndimage import uniform_filter1d
+from synthetic_radar import render_scan, rich_scene, tunnel_scene
+
+import fusionodom
+from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image
+from fusionodom.geometry import between
+from fusionodom.radar.cartesian import polar_rows_to_cartesian
+
+T0 = 1_650_000_000_000_000
+
+
+def pair(scene, pose_prev, pose_cur, seed=0, **kw):
+    a = render_scan(scene, pose_prev, t0=T0, seed=2 * seed, **kw)
+    b = render_scan(scene, pose_cur, t0=T0 + 250_000, seed=2 * seed + 1, **kw)
+    return a, b
+
+
+def sc_shift(sc, p0):
+    """The scene moved so that it surrounds the world point p0 (renders stay in range)."""
+    return type(sc)(sc.points + p0[:2], sc.amps, sc.velocity)
+
+
+def test_recovers_motion_up_to_3_m_and_5_deg_at_quarter_metre_pixels():
+    """Static world points seen from two known sensor poses (non-identity first pose)."""
+    rng = np.random.default_rng(42)
+    est = CorrelativeEstimator(cart_resolution_m=0.25, cart_pixels=256)
+    errs_t, errs_r = [], []
+    for k in range(6):
+        sc = rich_scene(100 + k)
+        p0 = np.array([rng.uniform(-5, 5), rng.uniform(-5, 5), rng.uniform(-np.pi, np.pi)])
+        rel = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), np.deg2rad(rng.uniform(-5, 5))])
+        p1 = p0.copy()
+        p1[:2] = (
+            p0[:2]
+            + np.array([[np.cos(p0[2]), -np.sin(p0[2])], [np.sin(p0[2]), np.cos(p0[2])]]) @ rel[:2]
+        )
+        p1[2] = p0[2] + rel[2]
+        truth = between(p0, p1)  # pose of the current scan in the previous scan's frame
+        # The scene is given in the world frame; render it around p0.
+        a, b = pair(sc_shift(sc, p0), p0, p1, seed=k)
+        e = est.estimate(a, b)
+        assert e.valid
+        errs_t.append(np.abs(e.mean[:2] - truth[:2]).max())
+        errs_r.append(abs(np.rad2deg(e.mean[2] - truth[2])))
+    assert max(errs_t) < 0.05, errs_t
+    assert max(errs_r) < 0.1, errs_r
+
+
+def test_tunnel_gives_a_flat_low_confidence_volume_along_the_track():
+    rich_est = CorrelativeEstimator(cart_resolution_m=0.25)
+    move = (2.0, 0.2, np.deg2rad(0.5))
+    a, b = pair(rich_scene(5), (0, 0, 0), move)
+    rich = rich_est.estimate(a, b)
+    a, b = pair(tunnel_scene(), (0, 0, 0), move)
+    tun = CorrelativeEstimator(cart_resolution_m=0.25).estimate(a, b)
+    assert rich.valid and tun.valid
+    # Feature-rich: sharp and right.
+    assert abs(rich.mean[0] - 2.0) < 0.05 and rich.std[0] < 0.15
+    # Tunnel: along-track variance at least (1 m)² and 10× the feature-rich one, while
+    # the lateral offset and rotation stay well determined.
+    assert tun.std[0] > 1.0 and tun.std[0] > 10 * rich.std[0]
+    assert abs(tun.mean[1] - 0.2) < 0.1 and tun.std[1] < 0.2
+    assert abs(np.rad2deg(tun.mean[2]) - 0.5) < 0.3
+    # The volume is a ridge: along t_x it stays within 15 % of its peak over ±4 m.
+    g = tun.grids["txy"]
+    j = int(np.argmax(g.scores.max(axis=0)))
+    ridge = g.scores[np.abs(g.support_x) <= 4.0, j]
+    assert ridge.min() > 0.85 * ridge.max()
+
+
+def test_grids_and_info():
+    a, b = pair(rich_scene(6), (0, 0, 0), (1.0, -0.5, 0.01))
+    e = CorrelativeEstimator(cart_resolution_m=0.25, max_translation_m=6.0).estimate(a, b)
+    g = e.grids["txy"]
+    assert g.support_x[0] == pytest.approx(-6.0) and g.support_x[-1] == pytest.approx(6.0)
+    i, j = np.unravel_index(np.argmax(g.scores), g.scores.shape)
+    assert abs(g.support_x[i] - 1.0) <= 0.125 and abs(g.support_y[j] + 0.5) <= 0.125
+    th = e.grids["theta"]
+    assert th.support[np.argmax(th.logits)] == pytest.approx(0.01, abs=np.deg2rad(0.5))
+    assert th.support[-1] - th.support[0] == pytest.approx(np.pi, abs=0.01)
+    assert 0 < e.info["peak"] <= 1 and e.info["sharpness"] > 3
+    assert e.info["flipped"] is False
+
+
+@pytest.mark.parametrize(
+    "mode", ["no-doppler-400", "no-doppler-200", "full-scan", "2-channel-doppler"]
+)
+def test_input_modes(mode):
+    kw = dict(chirp="odd_up", body_velocity=(6.0, 0.0))
+    a, b = pair(rich_scene(7), (0, 0, 0), (1.5, 0.3, 0.02), **kw)
+    est = CorrelativeEstimator(mode=mode, cart_resolution_m=0.25)
+    img = scan_image(a, est.config)
+    assert img.shape == ((2 if mode == "2-channel-doppler" else 1), 256, 256)
+    e = est.estimate(a, b)
+    assert e.valid and e.info["mode"] == mode
+    # The zig-zag (±β·u along range) blurs the single-modulation images less than
+    # the mixed ones, but all recover the motion to a pixel.
+    assert np.abs(e.mean[:2] - [1.5, 0.3]).max() < 0.25
+
+
+def test_no_doppler_200_uses_one_modulation():
+    a, _ = pair(rich_scene(8), (0, 0, 0), (0, 0, 0), chirp="even_up", body_velocity=(10.0, 0.0))
+    est = CorrelativeEstimator(mode="no-doppler-200", cart_resolution_m=0.25)
+    img = scan_image(a, est.config)[0]
+    up = np.flatnonzero(a.chirp > 0)
+    polar = uniform_filter1d(a.power_float, 2, axis=1, mode="nearest")  # anti-aliasing
+    ref = polar_rows_to_cartesian(polar[up], a.azimuths[up], a.bin_size_m, 0.0, est.config.geometry)
+    np.testing.assert_allclose(img, ref, atol=1e-6)
+
+
+def test_two_channel_mode_without_modulation_is_invalid():
+    a, b = pair(rich_scene(9), (0, 0, 0), (1, 0, 0))
+    e = CorrelativeEstimator(mode="2-channel-doppler").estimate(a, b)
+    assert not e.valid and "modulation" in e.info["reason"]
+
+
+def test_mask_hook_callable_and_module():
+    a, b = pair(rich_scene(10), (0, 0, 0), (1.2, 0.4, 0.0))
+    seen = []
+
+    def keep_front(img):
+        seen.append(tuple(img.shape))
+        m = torch.zeros_like(img)
+        m[..., :128, :] = 1.0  # the forward half only
+        return m
+
+    e = CorrelativeEstimator(cart_resolution_m=0.25, mask=keep_front).estimate(a, b)
+    assert seen == [(1, 1, 256, 256)] * 2  # once per scan
+    assert e.valid and np.abs(e.mean[:2] - [1.2, 0.4]).max() < 0.1
+
+    class Half(torch.nn.Module):
+        def forward(self, img):
+            return torch.full_like(img, 0.5)
+
+    e2 = CorrelativeEstimator(cart_resolution_m=0.25, mask=Half()).estimate(a, b)
+    e0 = CorrelativeEstimator(cart_resolution_m=0.25).estimate(a, b)
+    # A constant mask only scales the images: normalised correlation is unchanged.
+    np.testing.assert_allclose(e2.mean, e0.mean, atol=1e-5)
+
+
+def test_bad_masks_raise():
+    a, b = pair(rich_scene(11), (0, 0, 0), (1, 0, 0))
+    with pytest.raises(fusionodom.EstimatorError, match="image size"):
+        CorrelativeEstimator(mask=lambda img: img[..., :10, :10]).estimate(a, b)
+    with pytest.raises(fusionodom.EstimatorError, match=r"\[0, 1\]"):
+        CorrelativeEstimator(mask=lambda img: img * 0 + 2.0).estimate(a, b)
+    with pytest.raises(fusionodom.ConfigError):
+        CorrelativeEstimator(mask=3)
+
+
+def test_previous_scan_features_are_reused():
+    sc = rich_scene(12)
+    scans = [render_scan(sc, (1.0 * k, 0, 0), t0=T0 + 250_000 * k, seed=k) for k in range(3)]
+    est = CorrelativeEstimator(cart_resolution_m=0.25)
+    est.estimate(scans[0], scans[1])
+    est.estimate(scans[1], scans[2])
+    assert est._cache.misses == 3 and est._cache.hits == 1
+
+
+def test_config_errors():
+    with pytest.raises(fusionodom.ConfigError, match="mode"):
+        CorrelativeEstimator(mode="bogus")
+    with pytest.raises(fusionodom.ConfigError, match="max_translation_m"):
+        CorrelativeEstimator(cart_pixels=64, cart_resolution_m=0.25, max_translation_m=20.0)
+    est = fusionodom.create_estimator("correlative", cart_pixels=128, max_range_m=40.0)
+    assert est.config.resolution_m == pytest.approx(80.0 / 128)
