@@ -147,10 +147,54 @@ def test_missing_grids_fall_back_to_gaussian_logits():
     )
     assert out.info["grid_S"] == "gaussian" and out.info["grid_D"] == "gaussian"
     support = np.linspace(-1.0, 5.0, 127)  # the default tx_support
-    gs = [-((s - 1.1) ** 2) / (2 * 0.04) for s in support]
-    gd = [-((s - 0.9) ** 2) / (2 * 0.02) for s in support]
+    gs = [math.exp(-((s - 1.1) ** 2) / (2 * 0.04)) for s in support]  # a density profile
+    gd = [-((s - 0.9) ** 2) / (2 * 0.02) for s in support]  # logits
     assert out.info["c_S"] == pytest.approx(plain_max_softmax(plain_standardise(gs), 1.0))
     assert out.info["c_D"] == pytest.approx(plain_max_softmax(plain_standardise(gd), 1.2))
+
+
+def gaussian_logits(mu, var):
+    support = np.linspace(-1.0, 5.0, 127)
+    return [-((t - mu) ** 2) / (2 * var) for t in support]
+
+
+def doppler_gaussian(mu, var):
+    support = np.linspace(-1.0, 5.0, 127)
+    return Estimate(mean=[mu, 0.0, 0.0], cov=np.diag([var, 0.01, UNOBSERVED_VARIANCE]),
+                    name="doppler", grids={"tx": ScoreGrid1D(support, gaussian_logits(mu, var))})
+
+
+def test_gaussian_logits_carry_no_confidence_but_probabilities_do():
+    # Standardising is affine: every parabola −(t − μ)²/2σ² has the same standardised
+    # shape, so with the paper's "logits" input c_D does not depend on σ.
+    f = SoftmaxFuser(tau_w=0.05)
+    c = [f.update({"correlative": scan(), "doppler": doppler_gaussian(2.0, v)}, 0.25).info["c_D"]
+         for v in (1e-4, 1e-2, 1.0)]
+    assert c[0] == pytest.approx(c[1], rel=1e-12) and c[1] == pytest.approx(c[2], rel=1e-12)
+    # With "probabilities" the sharper Gaussian is the more confident one, and c_D is
+    # max softmax(standardise(softmax(l_x)) / τ_D), computed here by hand.
+    g = SoftmaxFuser(tau_w=0.05, velocity_input="probabilities")
+    got = [g.update({"correlative": scan(), "doppler": doppler_gaussian(2.0, v)}, 0.25).info["c_D"]
+           for v in (1e-4, 1e-2, 1.0)]
+    for v, c_d in zip((1e-4, 1e-2, 1.0), got, strict=True):
+        logits = gaussian_logits(2.0, v)
+        m = max(logits)
+        e = [math.exp(x - m) for x in logits]
+        p = [x / sum(e) for x in e]
+        assert c_d == pytest.approx(plain_max_softmax(plain_standardise(p), 1.2), rel=1e-9)
+    assert got[0] > got[1] > got[2]
+
+
+def test_probabilities_input_hands_a_tunnel_to_a_sharp_gaussian_doppler():
+    # A tunnel-like volume: a broad false peak at 4.7 m (as the simulated tunnel gives,
+    # c_S ≈ 0.03) against a sharp Doppler Gaussian at 2.0 m (σ ≈ 3 cm).
+    sx = np.linspace(-1, 5, 25)
+    bump = np.exp(-((sx[:, None] - 4.7) ** 2) / 2.0) * np.array([0.5, 1.0, 0.5])[None, :]
+    ridge = ScoreGrid2D(sx, [-0.5, 0.0, 0.5], bump)
+    estimates = {"correlative": scan(tx=4.7, volume=ridge), "doppler": doppler_gaussian(2.0, 1e-3)}
+    assert SoftmaxFuser().update(estimates, 0.25).mean[0] == pytest.approx(4.7)  # paper: stuck
+    out = SoftmaxFuser(velocity_input="probabilities").update(estimates, 0.25)
+    assert out.info["w_D"] == pytest.approx(1.0) and out.mean[0] == pytest.approx(2.0)
 
 
 def test_one_valid_estimate():
@@ -175,6 +219,8 @@ def test_configured_names_are_used():
 def test_bad_options():
     with pytest.raises(ConfigError, match="tau_w"):
         SoftmaxFuser(tau_w=0)
+    with pytest.raises(ConfigError, match="velocity_input"):
+        SoftmaxFuser(velocity_input="scores")
     with pytest.raises(ConfigError, match="same estimator"):
         SoftmaxFuser(scan_matcher="a", velocity="a")
     with pytest.raises(ConfigError, match="valid options: scan_matcher"):

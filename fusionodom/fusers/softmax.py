@@ -19,10 +19,19 @@ plus the weighted spread ``w_S w_D (t_x,S − t_x,D)²`` on t_x, so that disagre
 weights do not resolve shows up as uncertainty. It is positive definite whenever the
 inputs are.
 
-An estimate without the needed grid (no ``"txy"`` volume, no ``"tx"`` logits) is given
-the logits of its own Gaussian, ``−(t − μ)² / 2σ²``, on the same support, so the
-filter still weighs it by its sharpness; ``info["grid_S"]`` / ``info["grid_D"]`` say
-``"gaussian"`` when that happened.
+Gaussian logits (``velocity_input``): the paper's DAVE-NN logits are classifier scores,
+flat away from their peak. A Gaussian's log-density ``−(t − μ)² / 2σ²`` is a parabola,
+and standardising is affine, so its standardised shape — hence ``c_D`` — is the same
+for every σ: a Doppler estimator that publishes Gaussian logits never looks confident.
+``velocity_input="probabilities"`` (an extension; default ``"logits"``, the paper)
+standardises ``softmax(l_x)`` instead, a peaked profile like ``C_x`` whose sharpness
+follows σ. The same applies to t_y with ``fuse_ty``.
+
+An estimate without the needed grid is given one from its own Gaussian on the same
+support: for the scan matcher (no ``"txy"`` volume) the density profile
+``exp(−(t − μ)² / 2σ²)``, peaked like a correlation; for the velocity estimator (no
+``"tx"`` grid) the logits ``−(t − μ)² / 2σ²``. ``info["grid_S"]`` / ``info["grid_D"]``
+say ``"gaussian"`` when that happened.
 """
 
 from __future__ import annotations
@@ -42,6 +51,7 @@ from fusionodom.fusers.config import build_config
 from fusionodom.registry import register_fuser
 
 __all__ = [
+    "VELOCITY_INPUTS",
     "SoftmaxConfig",
     "SoftmaxFuser",
     "standardise",
@@ -49,6 +59,10 @@ __all__ = [
     "complementary_weights",
     "scan_matcher_profile",
 ]
+
+
+#: What the velocity estimator's grid is standardised as: its logits (paper) or softmax.
+VELOCITY_INPUTS = ("logits", "probabilities")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -67,6 +81,8 @@ class SoftmaxConfig:
         tx_support: ``(start_m, stop_m, bins)`` of the t_x support used when the
             velocity estimate has no t_x grid (its default support).
         ty_support: the same for t_y (only with ``fuse_ty``).
+        velocity_input: ``"logits"`` (the paper: standardise ``l_x``) or
+            ``"probabilities"`` (standardise ``softmax(l_x)``; see the module docstring).
 
     """
 
@@ -78,8 +94,14 @@ class SoftmaxConfig:
     fuse_ty: bool = False
     tx_support: tuple[float, float, int] = (-1.0, 5.0, 127)
     ty_support: tuple[float, float, int] = (-1.0, 1.0, 127)
+    velocity_input: str = "logits"
 
     def __post_init__(self) -> None:
+        if self.velocity_input not in VELOCITY_INPUTS:
+            raise ConfigError(
+                f"softmax fuser option velocity_input must be one of {VELOCITY_INPUTS}, "
+                f"got {self.velocity_input!r}"
+            )
         for name in ("tau_s", "tau_d", "tau_w"):
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
@@ -213,10 +235,14 @@ class SoftmaxFuser:
             profile = scan_matcher_profile(volume, logits.support, axis)
             info["grid_S" + suffix] = "txy"
         else:
-            profile = gaussian_grid(float(s.mean[i]), float(s.cov[i, i]), logits.support)
+            g = gaussian_grid(float(s.mean[i]), float(s.cov[i, i]), logits.support)
+            profile = ScoreGrid1D(g.support, np.exp(g.logits - g.logits.max()))
             info["grid_S" + suffix] = "gaussian"
+        scores_d = logits.logits
+        if cfg.velocity_input == "probabilities":
+            scores_d = softmax_fn(scores_d)
         c_s = confidence(profile.logits, cfg.tau_s)
-        c_d = confidence(logits.logits, cfg.tau_d)
+        c_d = confidence(scores_d, cfg.tau_d)
         w_s, w_d = complementary_weights(c_s, c_d, cfg.tau_w)
         info.update(
             {f"c_S{suffix}": c_s, f"c_D{suffix}": c_d, f"w_S{suffix}": w_s, f"w_D{suffix}": w_d}
