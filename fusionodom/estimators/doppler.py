@@ -1,0 +1,220 @@
+"""``doppler``: training-free body velocity from a single scan's Doppler zig-zag.
+
+Per scan (cached, so each scan is processed once even though it takes part in two
+pairs):
+
+1. radial velocities ``u`` from every neighbouring up/down azimuth pair, by normalised
+   cross-correlation of denoised range profiles (:mod:`.velocity.radial`);
+2. a robust fit of ``u(α) = v_x cos α + v_y sin α`` (RANSAC, then Cauchy-weighted least
+   squares) with its covariance (:mod:`.velocity.fit`).
+
+Per pair of scans, the two velocities are interpolated in time and integrated over
+exactly ``[previous.timestamp, current.timestamp]`` (:mod:`.velocity.interval`).
+
+The :class:`~fusionodom.core.Estimate` has ``(t_x, t_y)`` and their covariance; θ is
+not observable from Doppler, so its mean is 0 with variance
+:data:`~fusionodom.core.estimate.UNOBSERVED_VARIANCE` and ``info["theta"]`` says so.
+``grids["tx"]`` / ``grids["ty"]`` are the logits of the Gaussian on the DAVE-NN
+supports (t_x ∈ [−1, 5] m, t_y ∈ [−1, 1] m, 127 bins), ``−(s − μ)² / (2 (σ² + (Δ/2)²))``
+for bin spacing Δ: a confident fit gives a sharp grid, a poor one a flat grid, so the
+paper's softmax fuser consumes it exactly like DAVE-NN's logits (the ``(Δ/2)²`` term
+keeps a very sharp Gaussian from falling between bins, so the grid's softmax mean
+stays the fit's mean).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, invalid_estimate
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.core.grids import gaussian_grid
+from fusionodom.errors import ConfigError
+from fusionodom.estimators.config_args import resolve_config
+from fusionodom.estimators.scan_cache import ScanCache
+from fusionodom.estimators.velocity import (
+    FitSettings,
+    RadialSettings,
+    VelocityFit,
+    fit_body_velocity,
+    integrate_interval,
+    radial_velocities,
+)
+from fusionodom.registry import register_estimator
+
+__all__ = ["DopplerConfig", "DopplerEstimator", "scan_velocity"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class DopplerConfig:
+    """Configuration of the ``doppler`` estimator.
+
+    Attributes:
+        min_range_m, max_range_m: range window of the profiles (m).
+        sigma_bins, z_q: Cen-2018 denoising parameters.
+        max_speed_m_s: |u| limit (m/s).
+        min_peak, max_ambiguity: correlation peak acceptance.
+        ransac_iterations, ransac_threshold_m_s, cauchy_scale_m_s, irls_iterations,
+        min_measurements, max_condition, correlation_factor, seed: the robust fit
+            (:class:`~fusionodom.estimators.velocity.FitSettings`).
+        accel_std_m_s2: acceleration allowance when only one scan's velocity is usable.
+        tx_support_m, ty_support_m: ``(low, high)`` of the output grids (m).
+        grid_bins: number of bins of each grid.
+        cache_size: number of scans whose velocity is kept.
+    """
+
+    min_range_m: float = 4.0
+    max_range_m: float = 200.0
+    sigma_bins: float = 15.0
+    z_q: float = 2.5
+    max_speed_m_s: float = 30.0
+    min_peak: float = 0.3
+    max_ambiguity: float = 0.9
+    ransac_iterations: int = 100
+    ransac_threshold_m_s: float = 1.0
+    cauchy_scale_m_s: float = 0.8
+    irls_iterations: int = 10
+    min_measurements: int = 20
+    max_condition: float = 1e4
+    correlation_factor: float = 2.0
+    seed: int = 0
+    accel_std_m_s2: float = 2.0
+    tx_support_m: tuple[float, float] = (-1.0, 5.0)
+    ty_support_m: tuple[float, float] = (-1.0, 1.0)
+    grid_bins: int = 127
+    cache_size: int = 4
+
+    def __post_init__(self) -> None:
+        for name in ("tx_support_m", "ty_support_m"):
+            lo, hi = getattr(self, name)
+            if not hi > lo:
+                raise ConfigError(f"{name} must be (low, high) with high > low, got {(lo, hi)}")
+        if not (isinstance(self.grid_bins, int) and self.grid_bins >= 2):
+            raise ConfigError(f"grid_bins must be an integer >= 2, got {self.grid_bins!r}")
+        if not self.accel_std_m_s2 >= 0:
+            raise ConfigError(f"accel_std_m_s2 must be >= 0, got {self.accel_std_m_s2}")
+        self.radial_settings()
+        self.fit_settings()
+
+    def radial_settings(self) -> RadialSettings:
+        """The radial-velocity measurement settings."""
+        return RadialSettings(
+            min_range_m=self.min_range_m,
+            max_range_m=self.max_range_m,
+            sigma_bins=self.sigma_bins,
+            z_q=self.z_q,
+            max_speed_m_s=self.max_speed_m_s,
+            min_peak=self.min_peak,
+            max_ambiguity=self.max_ambiguity,
+        )
+
+    def fit_settings(self) -> FitSettings:
+        """The robust-fit settings."""
+        return FitSettings(
+            ransac_iterations=self.ransac_iterations,
+            ransac_threshold_m_s=self.ransac_threshold_m_s,
+            cauchy_scale_m_s=self.cauchy_scale_m_s,
+            irls_iterations=self.irls_iterations,
+            min_measurements=self.min_measurements,
+            max_condition=self.max_condition,
+            correlation_factor=self.correlation_factor,
+            seed=self.seed,
+        )
+
+
+def scan_velocity(scan: RadarScan, config: DopplerConfig) -> VelocityFit:
+    """The body velocity of one scan from its Doppler zig-zag (invalid without modulation)."""
+    if not scan.has_doppler:
+        return VelocityFit(
+            False,
+            np.zeros(2),
+            np.eye(2),
+            float("nan"),
+            0,
+            0,
+            float("nan"),
+            np.zeros(0),
+            f"scan {scan.timestamp} has no up/down modulation (chirp is 'none' or unknown); "
+            "set chirp in radar_config.json if the sensor alternates",
+        )
+    meas = radial_velocities(scan, config.radial_settings())
+    return fit_body_velocity(meas.azimuth, meas.u, meas.time_us, config.fit_settings())
+
+
+@register_estimator("doppler")
+class DopplerEstimator:
+    """Translation between two scans from their Doppler velocities (θ unobserved).
+
+    Args:
+        config: a :class:`DopplerConfig`; keyword ``overrides`` replace its fields.
+    """
+
+    name = "doppler"
+
+    def __init__(self, *, config: DopplerConfig | None = None, **overrides: Any) -> None:
+        self.config = resolve_config(DopplerConfig, config, overrides, "doppler estimator")
+        c = self.config
+        self.tx_support = np.linspace(*c.tx_support_m, c.grid_bins)
+        self.ty_support = np.linspace(*c.ty_support_m, c.grid_bins)
+        self._cache: ScanCache[VelocityFit] = ScanCache(c.cache_size)
+
+    def velocity(self, scan: RadarScan) -> VelocityFit:
+        """The (cached) velocity fit of ``scan``."""
+        return self._cache.get(scan, lambda s: scan_velocity(s, self.config))
+
+    def _grid(self, mean: float, var: float, support: np.ndarray) -> ScoreGrid1D:
+        step = float(support[1] - support[0])
+        return gaussian_grid(mean, var + (0.5 * step) ** 2, support)
+
+    def estimate(self, previous: RadarScan | None, current: RadarScan) -> Estimate:
+        """Translation of ``current`` in ``previous``'s frame over their timestamps."""
+        if previous is None:
+            return invalid_estimate(self.name, "no previous scan")
+        cur = self.velocity(current)
+        if not current.has_doppler:
+            return invalid_estimate(self.name, cur.reason)
+        if not current.timestamp > previous.timestamp:
+            return invalid_estimate(
+                self.name,
+                f"scan timestamps must increase (previous {previous.timestamp}, "
+                f"current {current.timestamp})",
+            )
+        prev = self.velocity(previous)
+        motion = integrate_interval(
+            prev, cur, int(previous.timestamp), int(current.timestamp), self.config.accel_std_m_s2
+        )
+        if motion is None:
+            return invalid_estimate(self.name, f"no usable velocity: {cur.reason or prev.reason}")
+        cov = np.zeros((3, 3))
+        cov[:2, :2] = motion.cov
+        cov[2, 2] = UNOBSERVED_VARIANCE
+        mean = np.array([motion.translation[0], motion.translation[1], 0.0])
+        grids = {
+            "tx": self._grid(mean[0], cov[0, 0], self.tx_support),
+            "ty": self._grid(mean[1], cov[1, 1], self.ty_support),
+        }
+        info: dict[str, object] = {
+            "theta": "unobserved: Doppler measures translation only (mean 0, variance "
+            f"{UNOBSERVED_VARIANCE:g})",
+            "theta_observed": False,
+            "velocity_source": motion.source,
+            "weight_current": motion.weight_current,
+            "dt_s": motion.dt_s,
+            "vx_interval": float(motion.velocity[0]),
+            "vy_interval": float(motion.velocity[1]),
+        }
+        for tag, fit in (("", cur), ("_prev", prev)):
+            info[f"valid{tag}"] = bool(fit.valid)
+            if fit.valid:
+                info[f"vx{tag}"] = float(fit.v[0])
+                info[f"vy{tag}"] = float(fit.v[1])
+                info[f"vx_std{tag}"] = float(np.sqrt(fit.cov[0, 0]))
+                info[f"vy_std{tag}"] = float(np.sqrt(fit.cov[1, 1]))
+                info[f"inliers{tag}"] = fit.inliers
+                info[f"measurements{tag}"] = fit.measurements
+            else:
+                info[f"reason{tag}"] = fit.reason
+        return Estimate(mean=mean, cov=cov, name=self.name, grids=grids, info=info)

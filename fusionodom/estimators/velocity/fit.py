@@ -1,0 +1,179 @@
+"""Robust fit of the body velocity to radial velocities: RANSAC, then Cauchy IRLS.
+
+For a static world and a sensor at the body origin, every radial measurement obeys
+
+    u(α) = v_x cos α + v_y sin α,
+
+(``α`` clockwise from forward, ``(v_x, v_y)`` the body velocity, x forward, y right).
+Moving objects and bad correlation peaks are outliers. As in Lisus et al. (2024):
+
+1. RANSAC: fit the model exactly through random pairs of measurements; keep the
+   hypothesis with the most measurements within ``ransac_threshold_m_s``;
+2. Cauchy-weighted iteratively reweighted least squares from the RANSAC inliers,
+   weights ``w = 1 / (1 + (r / c)²)`` with ``c = cauchy_scale_m_s``.
+
+The covariance is ``σ̂² (Aᵀ W A)⁻¹`` with ``σ̂² = Σ w r² / (Σ w − 2)``, multiplied by
+``correlation_factor`` because neighbouring pairs share a row (their errors are
+correlated, so the effective number of measurements is about half). The random pairs
+come from a seeded generator: the fit is deterministic.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fusionodom.errors import ConfigError
+
+__all__ = ["FitSettings", "VelocityFit", "fit_body_velocity"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class FitSettings:
+    """Settings of the robust velocity fit.
+
+    Attributes:
+        ransac_iterations: number of 2-point hypotheses.
+        ransac_threshold_m_s: inlier threshold (m/s).
+        cauchy_scale_m_s: Cauchy scale ``c`` (m/s).
+        irls_iterations: reweighting iterations.
+        min_measurements: fewer inliers make the fit degenerate (invalid).
+        max_condition: largest condition number of ``Aᵀ W A`` accepted (azimuth coverage).
+        correlation_factor: covariance inflation for correlated neighbouring pairs.
+        seed: RANSAC random seed.
+    """
+
+    ransac_iterations: int = 100
+    ransac_threshold_m_s: float = 1.0
+    cauchy_scale_m_s: float = 0.8
+    irls_iterations: int = 10
+    min_measurements: int = 20
+    max_condition: float = 1e4
+    correlation_factor: float = 2.0
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.ransac_iterations, int) and self.ransac_iterations >= 1):
+            raise ConfigError(
+                f"ransac_iterations must be a positive integer, got {self.ransac_iterations!r}"
+            )
+        if not (self.ransac_threshold_m_s > 0 and self.cauchy_scale_m_s > 0):
+            raise ConfigError("ransac_threshold_m_s and cauchy_scale_m_s must be positive")
+        if not (isinstance(self.min_measurements, int) and self.min_measurements >= 3):
+            raise ConfigError(
+                f"min_measurements must be an integer >= 3, got {self.min_measurements!r}"
+            )
+        if not self.correlation_factor >= 1:
+            raise ConfigError(f"correlation_factor must be >= 1, got {self.correlation_factor}")
+
+
+@dataclass(frozen=True, eq=False)
+class VelocityFit:
+    """The body velocity of one scan.
+
+    Attributes:
+        valid: whether the fit is usable; ``reason`` says why not.
+        v: ``(2,)`` body velocity ``(v_x, v_y)`` (m/s), x forward, y right.
+        cov: ``(2, 2)`` covariance (m²/s²).
+        time_us: time the velocity is attributed to: the weight-averaged mean time of
+            the measurements used (µs, float).
+        inliers: number of RANSAC inliers.
+        measurements: number of measurements offered.
+        residual_rms: weighted RMS residual (m/s).
+        weights: ``(M,)`` final Cauchy weights (0 for RANSAC outliers).
+        reason: empty when valid.
+    """
+
+    valid: bool
+    v: NDArray[np.float64]
+    cov: NDArray[np.float64]
+    time_us: float
+    inliers: int
+    measurements: int
+    residual_rms: float
+    weights: NDArray[np.float64]
+    reason: str = ""
+
+
+def _invalid(reason: str, m: int) -> VelocityFit:
+    return VelocityFit(
+        False, np.zeros(2), np.eye(2), float("nan"), 0, m, float("nan"), np.zeros(m), reason
+    )
+
+
+def _wls(a: NDArray, u: NDArray, w: NDArray) -> tuple[NDArray, NDArray]:
+    """Weighted least squares ``argmin Σ w (u − A v)²`` and its normal matrix."""
+    aw = a * w[:, None]
+    n = aw.T @ a
+    return np.linalg.solve(n, aw.T @ u), n
+
+
+def fit_body_velocity(
+    azimuth: NDArray[np.float64],
+    u: NDArray[np.float64],
+    time_us: NDArray[np.float64],
+    settings: FitSettings,
+) -> VelocityFit:
+    """Fit ``u = v_x cos α + v_y sin α`` robustly (see the module docstring)."""
+    m = int(u.size)
+    if m < settings.min_measurements:
+        return _invalid(f"only {m} radial measurements (need {settings.min_measurements})", m)
+    a = np.stack([np.cos(azimuth), np.sin(azimuth)], axis=1)
+    rng = np.random.default_rng(settings.seed)
+    k = settings.ransac_iterations
+    i = rng.integers(0, m, k)
+    j = (i + rng.integers(1, m, k)) % m  # a second, different measurement
+    # Solve the 2 × 2 systems of all hypotheses at once (Cramer's rule).
+    a1, a2 = a[i], a[j]
+    det = a1[:, 0] * a2[:, 1] - a1[:, 1] * a2[:, 0]
+    good = np.abs(det) > 0.05  # the two azimuths must be at least ~3° apart
+    if not np.any(good):
+        return _invalid("radial measurements cover too narrow a range of azimuths", m)
+    sd = np.where(good, det, 1.0)
+    vx = (u[i] * a2[:, 1] - u[j] * a1[:, 1]) / sd
+    vy = (a1[:, 0] * u[j] - a2[:, 0] * u[i]) / sd
+    hyp = np.stack([vx, vy], axis=1)[good]
+    res = np.abs(u[None, :] - hyp @ a.T)  # (k, m)
+    inl = res < settings.ransac_threshold_m_s
+    counts = inl.sum(1)
+    score = np.where(inl, res, settings.ransac_threshold_m_s).sum(1)  # MSAC tie-break
+    best = np.lexsort((score, -counts))[0]
+    inliers = inl[best]
+    n_in = int(inliers.sum())
+    if n_in < settings.min_measurements:
+        return _invalid(f"only {n_in} RANSAC inliers (need {settings.min_measurements})", m)
+    w = inliers.astype(np.float64)
+    try:
+        v, normal = _wls(a, u, w)
+        c = settings.cauchy_scale_m_s
+        for _ in range(settings.irls_iterations):
+            r = u - a @ v
+            w = np.where(inliers, 1.0 / (1.0 + (r / c) ** 2), 0.0)
+            v_new, normal = _wls(a, u, w)
+            done = np.max(np.abs(v_new - v)) < 1e-6
+            v = v_new
+            if done:
+                break
+    except np.linalg.LinAlgError:
+        return _invalid("the velocity fit is singular (azimuth coverage)", m)
+    cond = np.linalg.cond(normal)
+    if not np.isfinite(cond) or cond > settings.max_condition:
+        return _invalid(f"the velocity fit is ill-conditioned (condition {cond:.3g})", m)
+    r = u - a @ v
+    sw = float(w.sum())
+    sigma2 = float(np.sum(w * r * r) / max(sw - 2.0, 1.0))
+    cov = settings.correlation_factor * sigma2 * np.linalg.inv(normal)
+    cov = 0.5 * (cov + cov.T) + np.eye(2) * 1e-12
+    t = float(np.sum(w * time_us) / sw)
+    return VelocityFit(
+        valid=True,
+        v=v,
+        cov=cov,
+        time_us=t,
+        inliers=n_in,
+        measurements=m,
+        residual_rms=float(np.sqrt(np.sum(w * r * r) / sw)),
+        weights=w,
+    )

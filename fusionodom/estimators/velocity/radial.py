@@ -1,0 +1,157 @@
+"""Radial velocities from the Doppler zig-zag of one scan.
+
+A static target at true range ``r`` appears at ``r + β·u`` on an up-chirp azimuth and
+at ``r − β·u`` on a down-chirp one (``docs/conventions.md``), with ``u`` the sensor's
+velocity relative to the target along the beam (positive when closing). Rows are
+``Δt ≈ 625 µs`` apart and the range itself changes by ``−u·Δt`` in that time, so for an
+up row at time ``t_up`` and its down neighbour at ``t_down`` the down profile is shifted
+relative to the up profile by
+
+    Δr = r_down − r_up = −u · (2β + (t_down − t_up)).
+
+For every neighbouring up/down pair (rows ``i``, ``i + 1`` of opposite chirp, whatever
+the chirp convention, including ``byte10`` and irregular patterns), ``Δr`` is measured
+by normalised cross-correlation of the denoised range profiles inside a range window
+(:func:`fusionodom.radar.zigzag.row_pair_shifts`), and ``u = −Δr / (2β + t_down − t_up)``.
+Each measurement gets the pair's mean azimuth and mean time. Pairs with a weak peak, an
+ambiguous one (a second peak almost as high), no energy, or ``|u|`` beyond the limit
+are rejected.
+
+Using every neighbouring pair (not only disjoint ones) matters: an extended surface seen
+at a slant changes range from one azimuth to the next, which adds a geometric shift of
+alternating sign to consecutive pairs, so it cancels in the fit.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from fusionodom.core import RadarScan
+from fusionodom.errors import ConfigError
+from fusionodom.radar.zigzag import denoise_profiles_tensor, row_pair_shifts
+
+__all__ = ["RadialSettings", "RadialMeasurements", "radial_velocities", "neighbour_pairs"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RadialSettings:
+    """How radial velocities are measured.
+
+    Attributes:
+        min_range_m, max_range_m: range window of the profiles (m).
+        sigma_bins, z_q: Cen-2018 denoising (floor σ in bins, threshold in noise σ).
+        max_speed_m_s: largest |u| searched and kept (m/s).
+        min_peak: smallest normalised correlation peak accepted.
+        max_ambiguity: largest ratio second peak / peak accepted.
+    """
+
+    min_range_m: float = 4.0
+    max_range_m: float = 200.0
+    sigma_bins: float = 15.0
+    z_q: float = 2.5
+    max_speed_m_s: float = 30.0
+    min_peak: float = 0.3
+    max_ambiguity: float = 0.9
+
+    def __post_init__(self) -> None:
+        if not 0 <= self.min_range_m < self.max_range_m:
+            raise ConfigError(
+                f"need 0 <= min_range_m < max_range_m, got {self.min_range_m}, {self.max_range_m}"
+            )
+        if not self.max_speed_m_s > 0:
+            raise ConfigError(f"max_speed_m_s must be positive, got {self.max_speed_m_s}")
+        if not 0 <= self.min_peak < 1:
+            raise ConfigError(f"min_peak must be in [0, 1), got {self.min_peak}")
+        if not 0 < self.max_ambiguity <= 1:
+            raise ConfigError(f"max_ambiguity must be in (0, 1], got {self.max_ambiguity}")
+        if not (self.sigma_bins > 0 and self.z_q >= 0):
+            raise ConfigError("sigma_bins must be positive and z_q non-negative")
+
+
+@dataclass(frozen=True, eq=False)
+class RadialMeasurements:
+    """Radial velocities of one scan, one per accepted neighbouring up/down pair.
+
+    Attributes:
+        azimuth: ``(M,)`` mean azimuth of the pair (rad, clockwise from forward).
+        time_us: ``(M,)`` mean timestamp of the pair (µs, float64).
+        u: ``(M,)`` sensor velocity along the beam relative to the target (m/s, > 0 closing).
+        peak: ``(M,)`` normalised correlation peak.
+        pairs_total: number of neighbouring up/down pairs examined.
+    """
+
+    azimuth: NDArray[np.float64]
+    time_us: NDArray[np.float64]
+    u: NDArray[np.float64]
+    peak: NDArray[np.float64]
+    pairs_total: int
+
+    @property
+    def count(self) -> int:
+        """Number of accepted measurements ``M``."""
+        return int(self.u.size)
+
+
+def neighbour_pairs(scan: RadarScan) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+    """``(up, down)`` row indices of every neighbouring pair of opposite modulation.
+
+    Rows ``i`` and ``i + 1`` pair when their chirps are +1/−1 in either order and their
+    azimuths are adjacent (a gap of more than 1.5 median steps, e.g. a dropped azimuth,
+    breaks the pair).
+    """
+    c = scan.chirp.astype(np.int64)
+    i = np.flatnonzero(c[:-1] * c[1:] < 0)
+    if i.size == 0:
+        return np.zeros(0, np.intp), np.zeros(0, np.intp)
+    step = np.diff(np.unwrap(scan.azimuths))
+    med = np.median(np.abs(step)) if step.size else 0.0
+    i = i[np.abs(step[i]) <= 1.5 * med + 1e-12]
+    up = np.where(c[i] > 0, i, i + 1)
+    down = np.where(c[i] > 0, i + 1, i)
+    return up.astype(np.intp), down.astype(np.intp)
+
+
+def _window(scan: RadarScan, settings: RadialSettings) -> tuple[int, int]:
+    lo = int(np.floor((settings.min_range_m - scan.range_offset_m) / scan.bin_size_m))
+    hi = int(np.ceil((settings.max_range_m - scan.range_offset_m) / scan.bin_size_m))
+    return max(0, lo), min(scan.num_bins, hi)
+
+
+def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasurements:
+    """Measure ``u`` for every neighbouring up/down pair of ``scan`` (see module docstring)."""
+    up, down = neighbour_pairs(scan)
+    empty = np.zeros(0)
+    lo, hi = _window(scan, settings)
+    beta = float(scan.doppler_beta_s)
+    if up.size == 0 or hi - lo < 16 or not beta > 0:
+        return RadialMeasurements(empty, empty, empty, empty, int(up.size))
+    dt_s = (scan.timestamps[down] - scan.timestamps[up]).astype(np.float64) * 1e-6
+    gain = 2.0 * beta + dt_s  # Δr = −u · gain
+    max_lag = (
+        int(np.ceil(settings.max_speed_m_s * float(np.max(np.abs(gain))) / scan.bin_size_m)) + 2
+    )
+    # Pairs are rows (i, i + 1): correlate row i + 1 against row i over the span of rows
+    # taking part (contiguous slices, one rfft per row), then orient each shift as
+    # "down relative to up", negating it where row i is the down row.
+    first = np.minimum(up, down)
+    r0, r1 = int(first.min()), int(first.max()) + 2
+    x = torch.from_numpy(np.ascontiguousarray(scan.power[r0:r1, lo:hi])).to(torch.float32)
+    prof = denoise_profiles_tensor(x, settings.sigma_bins, settings.z_q)
+    shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
+    shift = np.where(first == up, shift, -shift)
+    u = -shift * scan.bin_size_m / gain
+    keep = (
+        (peak >= settings.min_peak)
+        & (second < settings.max_ambiguity * peak)
+        & (np.abs(u) <= settings.max_speed_m_s)
+    )
+    az_u, az_d = scan.azimuths[up], scan.azimuths[down]
+    mid = np.mod(az_u + 0.5 * np.angle(np.exp(1j * (az_d - az_u))), 2 * np.pi)
+    t = 0.5 * (scan.timestamps[up].astype(np.float64) + scan.timestamps[down].astype(np.float64))
+    return RadialMeasurements(
+        azimuth=mid[keep], time_us=t[keep], u=u[keep], peak=peak[keep], pairs_total=int(up.size)
+    )

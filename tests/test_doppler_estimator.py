@@ -1,0 +1,226 @@
+"""``doppler`` on synthetic zig-zag scans with known motion, and on the real Boreas scan."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from synthetic_radar import Scene, render_scan, rich_scene
+
+import fusionodom
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.estimators.doppler import DopplerConfig, DopplerEstimator, scan_velocity
+from fusionodom.estimators.velocity import (
+    VelocityFit,
+    integrate_interval,
+    neighbour_pairs,
+    radial_velocities,
+)
+from fusionodom.io import LogWriter, RadarConfig, RadarLog
+
+T0 = 1_700_000_000_000_000
+KW = dict(bins=1000, bin_size=0.0438, distort=True)
+
+
+def scene(seed):
+    return rich_scene(seed, radius=42.0, n_points=300)
+
+
+def car(centre, velocity, seed=0, n=40):
+    rng = np.random.default_rng(seed)
+    pts = np.asarray(centre, float) + rng.uniform([-2.25, -0.9], [2.25, 0.9], (n, 2))
+    return Scene(pts, np.full(n, 1.0), np.tile(np.asarray(velocity, float), (n, 1)))
+
+
+def test_neighbour_pairs_follow_the_chirp_array():
+    s = render_scan(scene(0), (0, 0, 0), chirp="even_up", bins=64, azimuths=16)
+    up, down = neighbour_pairs(s)
+    assert up.size == 15  # every neighbouring pair of opposite modulation
+    assert np.all(s.chirp[up] == 1) and np.all(s.chirp[down] == -1)
+    assert np.all(np.abs(up - down) == 1)
+    # An irregular pattern (byte 10 repeats a flag): the same-chirp pair is skipped.
+    ch = s.chirp.copy()
+    ch[5] = ch[4]
+    up2, down2 = neighbour_pairs(s.with_chirp(ch))
+    pairs = set(np.minimum(up2, down2).tolist())  # first row of each pair
+    assert 4 not in pairs and 5 not in pairs and {3, 6} <= pairs and up2.size == 13
+    # No modulation: no pairs.
+    assert neighbour_pairs(s.with_chirp(np.zeros(16, np.int8)))[0].size == 0
+
+
+def test_radial_velocity_sign_and_projection():
+    v = np.array([10.0, 0.0])
+    s = render_scan(scene(1), (0, 0, 0), body_velocity=v, chirp="odd_up", **KW)
+    m = radial_velocities(s, DopplerConfig().radial_settings())
+    assert m.count > 200
+    pred = v[0] * np.cos(m.azimuth)  # closing ahead (u > 0), opening behind
+    assert np.median(np.abs(m.u - pred)) < 0.1
+    assert np.mean(m.u[np.cos(m.azimuth) > 0.5]) > 5.0
+
+
+def test_velocity_2_to_20_m_s_with_lateral_components():
+    rng = np.random.default_rng(3)
+    errs = []
+    for k, conv in enumerate(["even_up", "odd_up"] * 4):
+        v = np.array([rng.uniform(2, 20), rng.uniform(-2, 2)])
+        s = render_scan(scene(10 + k), (0, 0, 0), body_velocity=v, chirp=conv, seed=k, **KW)
+        fit = scan_velocity(s, DopplerConfig())
+        assert fit.valid, fit.reason
+        errs.append(fit.v - v)
+    rms = np.sqrt(np.mean(np.square(errs), axis=0))
+    assert rms[0] < 0.05 and rms[1] < 0.05, rms
+
+
+def test_moving_distractors_do_not_bias_the_velocity():
+    v = np.array([12.0, 0.4])
+    base = scene(20)
+    chase = base + car((-12.0, 0.0), v, 1) + car((-25.0, 3.5), v, 2)  # co-moving: u ≈ 0
+    oncoming = base + car((20.0, -3.5), (-12.0, 0.0), 3) + car((-15.0, -3.5), (-12.0, 0.0), 4)
+    out = {}
+    for name, sc in (("clean", base), ("chase", chase), ("oncoming", oncoming)):
+        s = render_scan(sc, (0, 0, 0), body_velocity=v, chirp="even_up", seed=5, **KW)
+        fit = scan_velocity(s, DopplerConfig())
+        assert fit.valid
+        out[name] = fit.v
+    for name in ("chase", "oncoming"):
+        assert np.abs(out[name] - out["clean"]).max() < 0.1
+        assert np.abs(out[name] - v).max() < 0.1
+
+
+def test_boreas_fixture_is_stationary(boreas_log_dir):
+    log = RadarLog(boreas_log_dir)
+    s = log[0]
+    assert s.has_doppler
+    fit = scan_velocity(s, DopplerConfig())
+    assert fit.valid, fit.reason
+    assert np.hypot(*fit.v) < 0.5
+    assert np.all(np.sqrt(np.diag(fit.cov)) < 0.3)
+
+
+def test_no_modulation_or_no_previous_is_invalid():
+    est = DopplerEstimator()
+    s0 = render_scan(scene(2), (0, 0, 0), body_velocity=(5, 0), chirp="none", bins=400, t0=T0)
+    s1 = render_scan(scene(2), (1, 0, 0), body_velocity=(5, 0), chirp="none", bins=400, t0=T0 + 1)
+    e = est.estimate(s0, s1)
+    assert not e.valid and "modulation" in e.info["reason"]
+    assert not est.estimate(None, s1).valid
+
+
+def fit_at(v, t_us, var=1e-4):
+    return VelocityFit(
+        True, np.asarray(v, float), np.eye(2) * var, float(t_us), 300, 399, 0.1, np.ones(3)
+    )
+
+
+def test_interval_integration_is_exact_for_linear_velocity():
+    # v(t) = v0 + a (t − T0); the fits sit at the sweep mid-times.
+    v0, a = np.array([10.0, 1.0]), np.array([3.0, -0.5])
+    t0, t1 = 0, 260_000
+    tau_p, tau_c = 125_000.0, 385_000.0
+    vel = lambda t: v0 + a * (t - t0) * 1e-6  # noqa: E731
+    m = integrate_interval(fit_at(vel(tau_p), tau_p), fit_at(vel(tau_c), tau_c), t0, t1)
+    dt = (t1 - t0) * 1e-6
+    truth = v0 * dt + 0.5 * a * dt * dt
+    np.testing.assert_allclose(m.translation, truth, atol=1e-12)
+    assert m.source == "both"
+    # Using the current scan's velocity alone would be off by a·Δt·(τ_c − t_mid).
+    only = integrate_interval(None, fit_at(vel(tau_c), tau_c), t0, t1)
+    assert np.abs(only.translation - truth)[0] > 0.15
+    assert only.cov[0, 0] > m.cov[0, 0]
+
+
+def test_pose_over_the_interval_with_acceleration_end_to_end():
+    """Scans rendered with the velocity at their own mid-sweep time; a = 4 m/s²."""
+    sc = scene(30)
+    a, v0 = 4.0, 8.0
+    t_prev, t_cur = T0, T0 + 250_000
+    mid = 0.5 * 399 * 625  # µs after the first azimuth
+    vp = v0 + a * mid * 1e-6
+    vc = v0 + a * (t_cur - t_prev + mid) * 1e-6
+    s0 = render_scan(sc, (0, 0, 0), body_velocity=(vp, 0), chirp="even_up", t0=t_prev, seed=1, **KW)
+    s1 = render_scan(sc, (2, 0, 0), body_velocity=(vc, 0), chirp="even_up", t0=t_cur, seed=2, **KW)
+    e = DopplerEstimator().estimate(s0, s1)
+    assert e.valid
+    dt = 0.25
+    truth = v0 * dt + 0.5 * a * dt * dt
+    assert abs(e.mean[0] - truth) < 0.02
+    assert abs(e.mean[1]) < 0.02
+    assert e.info["velocity_source"] == "both"
+    # θ is not observable: zero mean, unobserved variance, and said so.
+    assert e.mean[2] == 0.0 and e.cov[2, 2] == UNOBSERVED_VARIANCE
+    assert e.info["theta_observed"] is False and "unobserved" in e.info["theta"]
+    assert e.info["vx"] == pytest.approx(vc, abs=0.05) and e.info["vx_prev"] == pytest.approx(
+        vp, abs=0.05
+    )
+
+
+def test_grids_follow_the_fit_and_its_confidence():
+    est = DopplerEstimator()
+    sc = scene(31)
+    s0 = render_scan(sc, (0, 0, 0), body_velocity=(10, 0.5), chirp="even_up", seed=1, t0=T0, **KW)
+    s1 = render_scan(
+        sc, (0, 0, 0), body_velocity=(10, 0.5), chirp="even_up", seed=2, t0=T0 + 250_000, **KW
+    )
+    e = est.estimate(s0, s1)
+    tx, ty = e.grids["tx"], e.grids["ty"]
+    assert tx.support.size == ty.support.size == 127
+    assert (tx.support[0], tx.support[-1]) == (-1.0, 5.0) and (ty.support[0], ty.support[-1]) == (
+        -1.0,
+        1.0,
+    )
+    assert tx.moments()[0] == pytest.approx(e.mean[0], abs=0.01)
+    assert ty.moments()[0] == pytest.approx(e.mean[1], abs=0.01)
+    # A less confident fit gives a flatter distribution.
+    wide = est._grid(e.mean[0], 0.25, tx.support)
+    assert wide.probabilities().max() < tx.probabilities().max()
+
+
+def test_previous_without_modulation_falls_back_to_the_current_velocity():
+    sc = scene(32)
+    s0 = render_scan(sc, (0, 0, 0), body_velocity=(6, 0), chirp="none", seed=1, t0=T0, **KW)
+    s1 = render_scan(
+        sc, (0, 0, 0), body_velocity=(6, 0), chirp="even_up", seed=2, t0=T0 + 250_000, **KW
+    )
+    e = DopplerEstimator().estimate(s0, s1)
+    assert e.valid and e.info["velocity_source"] == "current"
+    assert e.mean[0] == pytest.approx(1.5, abs=0.02)
+    assert e.info["valid_prev"] is False and "modulation" in e.info["reason_prev"]
+
+
+@pytest.mark.parametrize("conv", ["auto", "byte10", "odd_up"])
+def test_every_chirp_convention_through_a_log(tmp_path, conv):
+    v = (9.0, -0.5)
+    s = render_scan(scene(33), (0, 0, 0), body_velocity=v, chirp="odd_up", seed=3, **KW)
+    cfg = RadarConfig(bin_size_m=s.bin_size_m, chirp=conv)
+    with LogWriter(tmp_path / "log", config=cfg) as w:
+        w.write(s)
+    scan = RadarLog(tmp_path / "log")[0]
+    np.testing.assert_array_equal(scan.chirp, s.chirp)  # auto → odd_up, byte10 from flags
+    fit = scan_velocity(scan, DopplerConfig())
+    assert fit.valid and np.abs(fit.v - v).max() < 0.05
+
+
+def test_velocity_is_cached_per_scan():
+    est = DopplerEstimator()
+    sc = scene(34)
+    scans = [
+        render_scan(
+            sc,
+            (0, 0, 0),
+            body_velocity=(5, 0),
+            chirp="even_up",
+            t0=T0 + 250_000 * k,
+            seed=k,
+            bins=500,
+        )
+        for k in range(3)
+    ]
+    est.estimate(scans[0], scans[1])
+    est.estimate(scans[1], scans[2])
+    assert est._cache.misses == 3 and est._cache.hits == 1
+
+
+def test_config_errors():
+    with pytest.raises(fusionodom.ConfigError):
+        DopplerEstimator(tx_support_m=(5.0, -1.0))
+    with pytest.raises(fusionodom.ConfigError):
+        DopplerEstimator(min_range_m=50.0, max_range_m=10.0)
