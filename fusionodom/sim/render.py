@@ -1,0 +1,536 @@
+"""Render one radar scan of a scene: from scatterers to uint8 polar rows.
+
+For each scan the renderer
+
+1. gathers the static scatterers within range (tile index) and the agents' ones;
+2. finds, for every scatterer, the row whose beam sweeps across it, solving
+   ``a_j = bearing_j(p)`` by fixed-point iteration with the sensor pose of row ``j``
+   (the sensor moves during the sweep);
+3. forms (scatterer, row) pairs for the rows within ``beam_rows`` of it (``sidelobe_rows``
+   for strong ones) and evaluates, with the exact sensor pose, sensor velocity and
+   agent pose at that row's own timestamp:
+
+   * range ``r = |p − o_j|``, bearing, and angle off the row's azimuth ``Δθ``;
+   * closing speed ``u = (v_sensor − v_target) · e`` (``e``: unit line of sight);
+   * apparent range ``r' = r + c_j β u`` (``c_j = ±1``: up/down chirp);
+   * power ``P = K σ f(θ_inc) G(Δθ) r⁻⁴ H(r) · T_foliage · visible``;
+   * phase ``4π r / λ + φ₀`` (plus a fresh random phase and amplitude per scan for
+     foliage: leaves move by more than a wavelength between scans);
+
+4. adds multipath ghosts (mirror images seen through mirror walls are scatterers of
+   their own; double bounces off the ego vehicle appear at ``2r`` with ``2u``);
+5. deposits the complex amplitudes ``√P e^{jφ}`` into the range bins by linear
+   interpolation (which keeps each return's centroid at its fractional bin), adds
+   transmitter leakage, receiver noise and ground clutter, convolves each row with the
+   range response (FFT with the beat-domain window) and converts ``|·|²`` to uint8.
+
+Coherent summation of many scatterers per resolution cell gives speckle by itself.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft as sfft
+from numpy.typing import NDArray
+
+from fusionodom.sim.occlusion import OcclusionBuffer, build_occlusion
+from fusionodom.sim.sensor import SensorModel
+from fusionodom.sim.world import FOLIAGE, Scatterers, Scene
+
+__all__ = ["ScanGeometry", "ScanRenderer", "render_scan", "scan_geometry"]
+
+_TWO_PI = 2.0 * np.pi
+#: Specular lobe width (rad, standard deviation): a facet a few wavelengths wide.
+_SPECULAR_SIGMA = np.radians(2.5)
+#: A face within this angle of square to the line of sight can return a 2r ghost.
+_GHOST_2R_COS = float(np.cos(np.radians(6.0)))
+
+
+@dataclass(frozen=True, eq=False)
+class ScanGeometry:
+    """Timing and ego motion of one scan.
+
+    Attributes:
+        t_rows: ``(A,)`` time of each row (s since the route start).
+        poses: ``(A, 3)`` world sensor pose at each row.
+        velocity: ``(A, 2)`` world sensor velocity at each row (m/s).
+        cell_poses: ``(C, 3)`` world sensor pose when the beam points at each
+            occlusion cell's centre.
+    """
+
+    t_rows: NDArray[np.float64]
+    poses: NDArray[np.float64]
+    velocity: NDArray[np.float64]
+    cell_poses: NDArray[np.float64]
+
+
+def scan_geometry(scene: Scene, model: SensorModel, t_first_s: float) -> ScanGeometry:
+    """Ego poses and velocities at every row (and occlusion cell) of a scan.
+
+    Args:
+        scene: the scene.
+        model: the sensor model.
+        t_first_s: time of the scan's first row (s since the route start).
+    """
+    cfg = model.config
+    t_rows = t_first_s + model.row_offsets_us * 1e-6
+    cells = cfg.occlusion_cells
+    alpha = (np.arange(cells) + 0.5) * (_TWO_PI / cells)
+    # The beam points at azimuth α when it has turned (α − a₀) since row 0.
+    t_cells = t_first_s + np.mod(alpha - model.azimuths[0], _TWO_PI) / (_TWO_PI * cfg.rotation_hz)
+    return ScanGeometry(
+        t_rows=t_rows,
+        poses=scene.ego.pose(t_rows),
+        velocity=scene.ego.world_velocity(t_rows),
+        cell_poses=scene.ego.pose(t_cells),
+    )
+
+
+@dataclass(frozen=True, eq=False)
+class _Candidates:
+    """Scatterers near one scan, with their owner (0: static, k: agent k − 1)."""
+
+    sc: Scatterers
+    owner: NDArray[np.intp]
+    approx_xy: NDArray[np.float64]  # world position at mid-scan (for row assignment)
+
+
+def _gather(
+    scene: Scene, model: SensorModel, geo: ScanGeometry
+) -> tuple[_Candidates, NDArray[np.float64], NDArray[np.float64], OcclusionBuffer]:
+    """Candidate scatterers, per-owner row poses/velocities and the occlusion buffer."""
+    cfg = model.config
+    a = cfg.num_azimuths
+    mid = geo.poses[a // 2]
+    travel = float(np.hypot(*(geo.poses[-1, :2] - geo.poses[0, :2])))
+    reach = cfg.max_range_m + 0.5 * travel + 2.0
+    world = scene.world
+    idx = world.query(mid, reach)
+    pts = world.scatterers.xy[idx]
+    near = np.hypot(pts[:, 0] - mid[0], pts[:, 1] - mid[1]) <= reach
+    idx = idx[near]
+    parts = [world.scatterers.take(idx)]
+    owners = [np.zeros(idx.size, np.intp)]
+    approx = [world.scatterers.xy[idx]]
+    # Owner 0 is the static world: identity pose, zero velocity.
+    owner_pose = [np.zeros((a, 3))]
+    owner_vel = [np.zeros((a, 2))]
+    owner_omega = [np.zeros(a)]
+    seg_ids = world.segments_near(mid, reach)
+    seg_p0 = [world.segments.p0[seg_ids]]
+    seg_p1 = [world.segments.p1[seg_ids]]
+    seg_id = [seg_ids.astype(np.int64)]
+    next_id = len(world.segments)
+    t_mid = geo.t_rows[a // 2]
+    for agent in scene.agents:
+        pm = agent.trajectory.pose(t_mid)
+        if (
+            not agent.active(t_mid)
+            or np.hypot(pm[0] - mid[0], pm[1] - mid[1]) > reach + agent.radius_m + 40.0
+        ):
+            next_id += len(agent.segments)
+            continue
+        k = len(owner_pose)
+        poses = agent.trajectory.pose(geo.t_rows)
+        owner_pose.append(poses)
+        owner_vel.append(agent.trajectory.world_velocity(geo.t_rows))
+        owner_omega.append(agent.trajectory.body_velocity(geo.t_rows)[:, 2])
+        body = agent.scatterers
+        # Agent surfaces get global ids after the static segments.
+        seg = np.where(body.segment >= 0, body.segment + next_id, -1).astype(np.int32)
+        parts.append(
+            Scatterers(
+                xy=body.xy,
+                rcs=body.rcs,
+                normal=body.normal,
+                two_sided=body.two_sided,
+                specular=body.specular,
+                phase=body.phase,
+                material=body.material,
+                segment=seg,
+                ghost_2r=body.ghost_2r,
+                mirror=body.mirror,
+            )
+        )
+        owners.append(np.full(len(body), k, np.intp))
+        c, s = np.cos(pm[2]), np.sin(pm[2])
+        bx, by = body.xy[:, 0], body.xy[:, 1]
+        approx.append(np.stack([pm[0] + c * bx - s * by, pm[1] + s * bx + c * by], axis=1))
+        # Its outline at the moment the beam sweeps across it (one pose per scan).
+        bearing = np.arctan2(pm[1] - mid[1], pm[0] - mid[0]) - mid[2]
+        j_hit = int(np.round(np.mod(bearing - model.azimuths[0], _TWO_PI) / model.row_step)) % a
+        ph = poses[j_hit]
+        ch, sh = np.cos(ph[2]), np.sin(ph[2])
+
+        def to_world(q: NDArray[np.float64], ph=ph, ch=ch, sh=sh) -> NDArray[np.float64]:
+            return np.stack(
+                [ph[0] + ch * q[:, 0] - sh * q[:, 1], ph[1] + sh * q[:, 0] + ch * q[:, 1]], axis=1
+            )
+
+        seg_p0.append(to_world(agent.segments.p0))
+        seg_p1.append(to_world(agent.segments.p1))
+        seg_id.append(np.arange(len(agent.segments), dtype=np.int64) + next_id)
+        next_id += len(agent.segments)
+    fol = world.foliage_near(mid, reach)
+    occ = build_occlusion(
+        cells=cfg.occlusion_cells,
+        cell_poses=geo.cell_poses,
+        seg_p0=np.concatenate(seg_p0),
+        seg_p1=np.concatenate(seg_p1),
+        seg_id=np.concatenate(seg_id),
+        fol_p0=world.foliage.p0[fol],
+        fol_p1=world.foliage.p1[fol],
+        fol_out=world.foliage.outward[fol],
+        loss_db_per_m=world.foliage_loss_db_per_m,
+        margin_m=cfg.occlusion_margin_m,
+    )
+    cand = _Candidates(
+        sc=Scatterers.concat(parts), owner=np.concatenate(owners), approx_xy=np.concatenate(approx)
+    )
+    pose_tab = np.stack(owner_pose)  # (K + 1, A, 3)
+    vel_tab = np.concatenate([np.stack(owner_vel), np.stack(owner_omega)[..., None]], axis=-1)
+    return cand, pose_tab, vel_tab, occ
+
+
+def _assign_rows(
+    xy: NDArray[np.float64], model: SensorModel, geo: ScanGeometry
+) -> NDArray[np.intp]:
+    """Row whose beam sweeps across each point (fixed point of ``a_j = bearing_j``)."""
+    a = model.config.num_azimuths
+    mid = geo.poses[a // 2]
+    j = np.full(xy.shape[0], a // 2, np.intp)
+    a0 = model.azimuths[0]
+    inv = 1.0 / model.row_step
+    for it in range(3):
+        p = mid if it == 0 else geo.poses[j].T
+        dx = (xy[:, 0] - p[0]).astype(np.float32)
+        dy = (xy[:, 1] - p[1]).astype(np.float32)
+        alpha = np.arctan2(dy, dx) - np.asarray(p[2] + a0, dtype=np.float32)
+        j = np.rint(np.mod(alpha, np.float32(_TWO_PI)) * np.float32(inv)).astype(np.intp) % a
+    return j
+
+
+class ScanRenderer:
+    """Renders the scans of one scene, reusing its large work buffers between scans.
+
+    Args:
+        scene: what is there.
+        model: the sensor.
+    """
+
+    def __init__(self, scene: Scene, model: SensorModel) -> None:
+        self.scene = scene
+        self.model = model
+        cfg = model.config
+        self._field = np.zeros((cfg.num_azimuths, model.nfft), np.complex64)
+
+    def render(self, geo: ScanGeometry, rng: np.random.Generator) -> NDArray[np.uint8]:
+        """Render one scan as ``(A, B)`` uint8 polar rows.
+
+        Args:
+            geo: timing and ego motion of this scan (:func:`scan_geometry`).
+            rng: this scan's random generator (foliage scintillation, receiver noise).
+        """
+        scene, model = self.scene, self.model
+        cfg = model.config
+        a, nb = cfg.num_azimuths, cfg.num_bins
+        cand, pose_tab, vel_tab, occ = _gather(scene, model, geo)
+        sc = cand.sc
+        n = len(sc)
+
+        # Foliage scintillates: a fresh amplitude (Rayleigh) and phase every scan.
+        fol = sc.material == FOLIAGE
+        scint_pow = np.ones(n, np.float64)
+        scint_phase = np.zeros(n, np.float64)
+        nf = int(fol.sum())
+        if nf:
+            scint_pow[fol] = rng.exponential(1.0, nf)
+            scint_phase[fol] = rng.uniform(0.0, _TWO_PI, nf)
+
+        out: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]] = []
+        if n:
+            j0 = _assign_rows(cand.approx_xy, model, geo)
+            keep, p0, strong, ghost = _scatterer_power(
+                sc, cand.owner, j0, scint_pow, model, geo, pose_tab, occ
+            )
+            ii = np.flatnonzero(keep)
+            groups = []
+            for mask, w in ((~strong[ii], cfg.beam_rows), (strong[ii], cfg.sidelobe_rows)):
+                sel = ii[mask]
+                if sel.size == 0:
+                    continue
+                offs = np.arange(-w, w + 1)
+                groups.append(
+                    (np.repeat(sel, offs.size), (j0[sel][:, None] + offs[None, :]).ravel() % a)
+                )
+            if groups:
+                pi = np.concatenate([g[0] for g in groups])
+                pj = np.concatenate([g[1] for g in groups])
+                _pairs(
+                    sc,
+                    cand.owner,
+                    pi,
+                    pj,
+                    p0,
+                    ghost,
+                    scint_phase,
+                    model,
+                    geo,
+                    pose_tab,
+                    vel_tab,
+                    out,
+                )
+
+        # Noise and clutter first (they overwrite the buffer), then leakage and returns.
+        field = self._field
+        _add_receiver(field, scene, model, geo, rng)
+        if out:
+            # Interleaved (re, im) float32 view of the complex field: one add.at.
+            flat = field.view(np.float32).reshape(-1)
+            idx = np.concatenate([o[0] for o in out]) * np.int32(2)
+            np.add.at(
+                flat,
+                np.concatenate([idx, idx + 1]),
+                np.concatenate([o[1] for o in out] + [o[2] for o in out]),
+            )
+        spec = sfft.fft(field, axis=1)
+        spec *= model.range_window[None, :]
+        z = sfft.ifft(spec, axis=1, overwrite_x=True)
+        return model.to_counts(np.abs(z[:, :nb]))
+
+
+def render_scan(
+    scene: Scene, model: SensorModel, geo: ScanGeometry, rng: np.random.Generator
+) -> NDArray[np.uint8]:
+    """Render one scan of ``scene`` (a one-off :class:`ScanRenderer`)."""
+    return ScanRenderer(scene, model).render(geo, rng)
+
+
+def _positions(
+    sc: Scatterers,
+    owner: NDArray[np.intp],
+    pi: NDArray[np.intp],
+    pj: NDArray[np.intp],
+    pose_tab: NDArray[np.float64],
+) -> tuple[
+    NDArray[np.float64],
+    NDArray[np.float64],
+    NDArray[np.intp],
+    NDArray[np.float64],
+    NDArray[np.float64],
+]:
+    """World positions of scatterers ``pi`` at the times of rows ``pj``.
+
+    Static scatterers (owner 0) are where they are; agents' are moved with their
+    owner's pose at that row's time.
+
+    Returns:
+        ``(px, py, moving, rx, ry)``: positions, the indices (into ``pi``) of agent
+        pairs, and those pairs' offsets from their owner's origin in world axes.
+    """
+    xy = sc.xy[pi]
+    px, py = xy[:, 0].copy(), xy[:, 1].copy()
+    moving = np.flatnonzero(owner[pi] != 0)
+    if moving.size == 0:
+        return px, py, moving, np.zeros(0), np.zeros(0)
+    op = pose_tab[owner[pi[moving]], pj[moving]]
+    c, s = np.cos(op[:, 2]), np.sin(op[:, 2])
+    bx, by = px[moving], py[moving]
+    rx = c * bx - s * by
+    ry = s * bx + c * by
+    px[moving] = op[:, 0] + rx
+    py[moving] = op[:, 1] + ry
+    return px, py, moving, rx, ry
+
+
+def _scatterer_power(
+    sc: Scatterers,
+    owner: NDArray[np.intp],
+    j0: NDArray[np.intp],
+    scint_pow: NDArray[np.float64],
+    model: SensorModel,
+    geo: ScanGeometry,
+    pose_tab: NDArray[np.float64],
+    occ: OcclusionBuffer,
+) -> tuple[NDArray[np.bool_], NDArray[np.float32], NDArray[np.bool_], NDArray[np.bool_]]:
+    """Boresight power of every scatterer at the row that sweeps across it.
+
+    Visibility, foliage transmission and the incidence law depend on the line of
+    sight, which turns by a negligible amount while the beam crosses a scatterer
+    (a few rows, ~2 ms), so they are evaluated once, at row ``j0``. The incidence law
+    is ``cos²θ + k_s exp(−(1 − cos θ) / σ_s²)``, whose specular lobe is the Gaussian
+    ``exp(−θ² / 2σ_s²)`` to second order in the small angles where it matters.
+
+    Returns:
+        ``(keep, power, strong, ghost)``: whether the scatterer can show above the noise
+        at all (visible and ≥ −30 dB), its boresight power (noise units), whether it is
+        strong enough to draw its antenna sidelobes, and whether it also returns a
+        double-bounce ghost via the ego vehicle (a flat metal face within 6° of square
+        to the line of sight and within ``ghost_2r_max_range_m``).
+    """
+    cfg = model.config
+    idx = np.arange(len(sc))
+    px, py, moving, _, _ = _positions(sc, owner, idx, j0, pose_tab)
+    sp = geo.poses[j0]
+    dx = (px - sp[:, 0]).astype(np.float32)
+    dy = (py - sp[:, 1]).astype(np.float32)
+    r = np.maximum(np.hypot(dx, dy), np.float32(1e-3))
+    alpha = np.arctan2(dy, dx) - sp[:, 2].astype(np.float32)
+    # Incidence: the normal turns with its owner.
+    nx = sc.normal[:, 0].copy()
+    ny = sc.normal[:, 1].copy()
+    if moving.size:
+        th = pose_tab[owner[moving], j0[moving], 2]
+        c, s = np.cos(th).astype(np.float32), np.sin(th).astype(np.float32)
+        nx[moving], ny[moving] = c * nx[moving] - s * ny[moving], s * nx[moving] + c * ny[moving]
+    iso = (nx == 0) & (ny == 0)
+    cos_inc = -(nx * dx + ny * dy) / r
+    cos_inc = np.where(sc.two_sided, np.abs(cos_inc), cos_inc)
+    np.clip(cos_inc, 0.0, 1.0, out=cos_inc)
+    f_inc = cos_inc * cos_inc + sc.specular * np.exp(
+        (cos_inc - 1.0) * np.float32(1.0 / _SPECULAR_SIGMA**2)
+    )
+    f_inc = np.where(iso, np.float32(1.0), f_inc)
+    # Occlusion (real scatterers) or seen through its mirror (ghosts), and foliage.
+    cell = occ.cell_of(alpha)
+    real = sc.mirror < 0
+    vis = np.where(real, occ.visible(cell, r, sc.segment), occ.seen_through(cell, sc.mirror))
+    trans = occ.foliage_loss(cell, np.where(real, r, np.minimum(r, occ.z[cell])))
+    gain_r = model.range_gain(r).astype(np.float32)
+    power = (
+        (np.float32(model.radar_constant) * sc.rcs)
+        * scint_pow.astype(np.float32)
+        * f_inc
+        * gain_r
+        * trans
+    )
+    keep = vis & (power > 1e-3) & (r <= cfg.max_range_m + 1.0)
+    strong = power >= 10 ** (cfg.sidelobe_min_snr_db / 10.0)
+    # A double bounce via the ego car needs the face square to the line of sight.
+    ghost = sc.ghost_2r & (cos_inc >= _GHOST_2R_COS) & (r <= cfg.ghost_2r_max_range_m)
+    return keep, power.astype(np.float32), strong, ghost
+
+
+def _pairs(
+    sc: Scatterers,
+    owner: NDArray[np.intp],
+    pi: NDArray[np.intp],
+    pj: NDArray[np.intp],
+    p0: NDArray[np.float32],
+    ghost: NDArray[np.bool_],
+    scint_phase: NDArray[np.float64],
+    model: SensorModel,
+    geo: ScanGeometry,
+    pose_tab: NDArray[np.float64],
+    vel_tab: NDArray[np.float64],
+    out: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]],
+) -> None:
+    """Evaluate (scatterer, row) pairs at the row's own time; append bin deposits.
+
+    Range, bearing and closing speed use the exact sensor pose and velocity of the
+    row's timestamp (and the agent's pose then); positions are subtracted in float64
+    (world coordinates reach kilometres), the rest runs in float32.
+    """
+    cfg = model.config
+    px, py, moving, rx, ry = _positions(sc, owner, pi, pj, pose_tab)
+    sp = geo.poses[pj]
+    dx = (px - sp[:, 0]).astype(np.float32)
+    dy = (py - sp[:, 1]).astype(np.float32)
+    r = np.maximum(np.hypot(dx, dy), np.float32(1e-3))
+    row_dir = (geo.poses[:, 2] + model.azimuths).astype(np.float32)
+    dtheta = np.arctan2(dy, dx) - row_dir[pj]
+    dtheta = np.mod(dtheta + np.float32(np.pi), np.float32(_TWO_PI)) - np.float32(np.pi)
+    power = p0[pi] * model.beam_gain(dtheta)
+    # Closing speed u = (v_sensor − v_target) · e, e = (dx, dy) / r.
+    sv = geo.velocity.astype(np.float32)[pj]
+    vx, vy = sv[:, 0], sv[:, 1]
+    if moving.size:
+        # Target point velocity: owner velocity + ω × (point − origin).
+        ov = vel_tab[owner[pi[moving]], pj[moving]]
+        vx[moving] -= (ov[:, 0] - ov[:, 2] * ry).astype(np.float32)
+        vy[moving] -= (ov[:, 1] + ov[:, 2] * rx).astype(np.float32)
+    u = (vx * dx + vy * dy) / r
+    keep = np.flatnonzero(power > 1e-3)  # 30 dB below the noise: invisible even summed
+    if keep.size == 0:
+        return
+    amp = np.sqrt(power[keep])
+    r_k, u_k, rows = r[keep], u[keep], pj[keep]
+    shift = model.chirp[rows].astype(np.float32) * np.float32(cfg.doppler_beta_s)
+    phase = np.float32(4.0 * np.pi / cfg.wavelength_m) * r_k
+    phase += (sc.phase[pi[keep]] + scint_phase[pi[keep]]).astype(np.float32)
+    out.append(_deposit(rows, r_k + shift * u_k, amp, phase, model))
+    # Double bounce via the ego vehicle: twice the range, twice the closing speed.
+    g2 = np.flatnonzero(ghost[pi[keep]])
+    if g2.size:
+        amp2 = amp[g2] * np.float32(10 ** (cfg.ghost_2r_db / 20.0))
+        out.append(
+            _deposit(rows[g2], 2.0 * (r_k[g2] + shift[g2] * u_k[g2]), amp2, 2.0 * phase[g2], model)
+        )
+
+
+def _deposit(
+    rows: NDArray[np.intp],
+    r_app: NDArray[np.float32],
+    amp: NDArray[np.float32],
+    phase: NDArray[np.float32],
+    model: SensorModel,
+) -> tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]:
+    """Split complex amplitudes between the two nearest bins (linear interpolation).
+
+    Returns flat indices into the ``(A, nfft)`` field and the real / imaginary weights.
+    """
+    cfg = model.config
+    nfft = model.nfft
+    pos = (r_app - np.float32(cfg.range_offset_m)) * np.float32(1.0 / cfg.bin_size_m) - np.float32(
+        0.5
+    )
+    i0 = np.floor(pos)
+    f = pos - i0
+    ok = (i0 >= 0) & (i0 < nfft - 1)
+    i0 = i0[ok].astype(np.int32)
+    f, rows = f[ok], rows[ok]
+    ar = amp[ok] * np.cos(phase[ok])
+    ai = amp[ok] * np.sin(phase[ok])
+    base = rows.astype(np.int32) * np.int32(nfft) + i0
+    g = np.float32(1.0) - f
+    return (
+        np.concatenate([base, base + 1]),
+        np.concatenate([ar * g, ar * f]),
+        np.concatenate([ai * g, ai * f]),
+    )
+
+
+def _add_receiver(
+    field: NDArray[np.complex64],
+    scene: Scene,
+    model: SensorModel,
+    geo: ScanGeometry,
+    rng: np.random.Generator,
+) -> None:
+    """Fill the bin field with receiver noise and ground clutter, then add leakage.
+
+    Noise and clutter are circular complex random values, placed before the range
+    window so that, as in real data, the window correlates them over neighbouring
+    bins; the input variance is scaled by ``1 / Σh²`` so the noise power after the
+    window is 1. The clutter power falls as ``(10 m / r)²`` from its level at 10 m.
+    Bins beyond ``num_bins`` (FFT padding) are zeroed.
+    """
+    cfg = model.config
+    a, nb = cfg.num_azimuths, cfg.num_bins
+    ranges = cfg.range_offset_m + (np.arange(nb) + 0.5) * cfg.bin_size_m
+    s_mid = float(scene.ego.profile.s_at(geo.t_rows[a // 2]))
+    cnr10 = 10 ** (scene.clutter_at(s_mid) / 10.0)
+    rr = np.maximum(ranges, 2.0)
+    var = (1.0 + cnr10 * (10.0 / rr) ** 2) / model.noise_gain
+    model.fill_complex_noise(rng, field, var)
+    # Receiver self-interference in the first bins (the same every row).
+    leak_r = ranges <= 1.5
+    if np.any(leak_r):
+        lr = np.maximum(ranges[leak_r], 0.0)
+        amp = np.sqrt(10 ** ((cfg.leakage_db - 8.0 * lr) / 10.0))
+        phase = np.arange(lr.size) * 2.1  # a fixed, incoherent-looking phase per bin
+        leak = (amp * np.exp(1j * phase)).astype(np.complex64)
+        wobble = (1.0 + 0.1 * rng.standard_normal((a, 1))).astype(np.float32)
+        field[:, : lr.size] += leak[None, :] * wobble

@@ -1,0 +1,376 @@
+"""The Navtech CTS350-X-class FMCW scanning radar: configuration and signal chain.
+
+The parts of the model that belong to the sensor rather than the world:
+
+* **Timing.** The antenna turns at ``rotation_hz``; a scan has ``num_azimuths`` rows,
+  row ``j`` at ``t₀ + round(j · 10⁶ / (rotation_hz · A))`` µs (625 µs apart for
+  400 azimuths at 4 Hz: 1600 azimuths per second). Its encoder count is
+  ``round((j + ½) · E / A)`` (``E = 5600``), its azimuth ``count / E · 2π``.
+* **Modulation.** Rows alternate up and down chirps (``even_up``: even rows up).
+  A target whose range closes at ``u`` m/s appears at ``r + β u`` on an up-chirp row and
+  ``r − β u`` on a down-chirp row.
+* **Antenna.** A one-way power pattern ``|E(θ)|²`` of a cosine-tapered aperture,
+  ``E(x) = cos(πx) / (1 − 4x²)``, ``x = (D/λ) sin θ``, with ``D/λ`` set so that the
+  one-way half-power width is ``beam_fwhm_deg``; a floor at ``sidelobe_floor_db``
+  (far sidelobes, radome scatter). Two-way gain ``|E|⁴``, averaged over the ``2π/A``
+  the antenna turns while one row is measured.
+* **Range response.** The beat signal of one chirp is windowed (Hann) and
+  zero-padded; the range spectrum's impulse response is the window's transform,
+  with a main lobe set by the chirp bandwidth (``c / 2B`` = 16.8 cm for 893 MHz,
+  about 3.8 bins of 4.38 cm) and sidelobes at −31 dB falling 18 dB per octave.
+* **Radar equation.** Received power ``P = K σ G(Δθ) r⁻⁴ H(r) 10^(−2 α r / 10)``:
+  spreading ``r⁻⁴``, a receiver high-pass (range compensation) ``H(r) = x² / (1 + x²)``,
+  ``x = r / stc_corner_m``, and atmospheric loss ``α``. ``K`` is set by
+  ``snr_db_1m2_at_100m``: a 1 m² target at 100 m on boresight has that SNR.
+* **Receiver.** Complex white noise of unit power per bin (before the range window;
+  the window correlates it over neighbouring bins as in real data), ground clutter,
+  transmitter leakage at the shortest ranges, soft saturation at ``saturation_db``
+  and the uint8 log scale ``q = offset + counts_per_db · 10 log10 P`` (0.5 dB per count
+  by default), clipped to ``[0, 255]``.
+
+Everything is vectorised with numpy; tables (beam, window) are built once per
+configuration.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import scipy.fft as sfft
+from numpy.typing import NDArray
+
+from fusionodom.errors import ConfigError
+
+__all__ = ["SensorConfig", "SensorModel", "SPEED_OF_LIGHT_M_S", "PARITIES", "BYTE10_MODES"]
+
+SPEED_OF_LIGHT_M_S = 299_792_458.0
+PARITIES = ("even_up", "odd_up")
+BYTE10_MODES = ("valid", "chirp")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SensorConfig:
+    """Parameters of the simulated radar (defaults: Navtech CTS350-X as in the RDD).
+
+    Geometry and format:
+        num_azimuths: rows per scan (even).
+        num_bins: range bins per row.
+        bin_size_m: range-bin size (m).
+        range_offset_m: range of bin 0's lower edge (m).
+        rotation_hz: scans per second.
+        encoder_size: encoder counts per revolution.
+        doppler_beta_s: β (s): apparent range shift per m/s of closing speed.
+        chirp: which rows are up-chirps, ``even_up`` or ``odd_up``.
+        byte10: what byte 10 of each row holds: ``valid`` (255 everywhere, Oxford) or
+            ``chirp`` (255 on up rows, 0 on down rows, newer Boreas).
+
+    Physics:
+        carrier_hz: centre frequency (Hz), for the wavelength of the phases.
+        bandwidth_hz: chirp bandwidth (Hz): range resolution ``c / 2B``.
+        beam_fwhm_deg: one-way azimuth half-power beam width (deg).
+        sidelobe_floor_db: one-way far-sidelobe floor of the antenna (dB).
+        snr_db_1m2_at_100m: SNR of a 1 m² target at 100 m on boresight (dB).
+        stc_corner_m: corner range of the receiver's high-pass range compensation (m).
+        atmos_loss_db_per_km: two-way atmospheric loss (dB/km).
+        saturation_db: received power (dB over noise) where the receiver saturates.
+        leakage_db: peak transmitter-leakage power at zero range (dB over noise).
+        ghost_2r_db: double-bounce ghost (target → ego car → target) relative to the
+            direct return (dB), for flat metal faces within ``ghost_2r_max_range_m``.
+        ghost_2r_max_range_m: farthest target that gives a 2r ghost (m).
+        noise_offset_counts: uint8 value of the receiver-noise power (0 dB).
+        counts_per_db: uint8 counts per dB.
+
+    Rendering:
+        beam_rows: each scatterer is rendered in the rows within this many row
+            spacings of its azimuth (the main lobe and first sidelobes).
+        sidelobe_rows: … and strong scatterers (``sidelobe_min_snr_db`` or more on
+            boresight) within this many, to show the antenna's sidelobes.
+        sidelobe_min_snr_db: boresight SNR above which sidelobes are rendered (dB).
+        occlusion_cells: azimuth cells of the occlusion buffer per revolution.
+        occlusion_margin_m: a scatterer counts as visible this far behind the first
+            surface in its cell (half-width of that surface's range extent in a cell).
+    """
+
+    num_azimuths: int = 400
+    num_bins: int = 3600
+    bin_size_m: float = 0.0438
+    range_offset_m: float = 0.0
+    rotation_hz: float = 4.0
+    encoder_size: int = 5600
+    doppler_beta_s: float = 0.049
+    chirp: str = "even_up"
+    byte10: str = "valid"
+    carrier_hz: float = 76.5e9
+    bandwidth_hz: float = 893e6
+    beam_fwhm_deg: float = 1.8
+    sidelobe_floor_db: float = -40.0
+    snr_db_1m2_at_100m: float = 40.0
+    stc_corner_m: float = 30.0
+    atmos_loss_db_per_km: float = 0.8
+    saturation_db: float = 115.0
+    leakage_db: float = 30.0
+    ghost_2r_db: float = -22.0
+    ghost_2r_max_range_m: float = 40.0
+    noise_offset_counts: float = 23.0
+    counts_per_db: float = 2.0
+    beam_rows: int = 3
+    sidelobe_rows: int = 24
+    sidelobe_min_snr_db: float = 50.0
+    occlusion_cells: int = 2048
+    occlusion_margin_m: float = 0.3
+
+    def __post_init__(self) -> None:
+        def positive(name: str, integer: bool = False) -> None:
+            v = getattr(self, name)
+            ok = isinstance(v, int) if integer else isinstance(v, (int, float))
+            if not ok or isinstance(v, bool) or not v > 0 or not np.isfinite(v):
+                kind = "a positive integer" if integer else "a positive number"
+                raise ConfigError(f"sensor option {name} must be {kind}, got {v!r}")
+
+        for name in ("num_azimuths", "num_bins", "encoder_size", "occlusion_cells"):
+            positive(name, integer=True)
+        for name in (
+            "bin_size_m",
+            "rotation_hz",
+            "carrier_hz",
+            "bandwidth_hz",
+            "beam_fwhm_deg",
+            "stc_corner_m",
+            "counts_per_db",
+            "ghost_2r_max_range_m",
+        ):
+            positive(name)
+        if self.num_azimuths < 4 or self.num_azimuths % 2:
+            raise ConfigError(
+                f"num_azimuths (--azimuths) must be an even number >= 4 so that up and down "
+                f"chirps pair up; got {self.num_azimuths}"
+            )
+        if self.num_bins < 16:
+            raise ConfigError(f"num_bins (--bins) must be at least 16, got {self.num_bins}")
+        if self.num_azimuths > self.encoder_size:
+            raise ConfigError(
+                f"num_azimuths ({self.num_azimuths}) cannot exceed "
+                f"encoder_size ({self.encoder_size})"
+            )
+        if self.chirp not in PARITIES:
+            raise ConfigError(f"chirp must be one of {', '.join(PARITIES)}; got {self.chirp!r}")
+        if self.byte10 not in BYTE10_MODES:
+            raise ConfigError(
+                f"byte10 must be one of {', '.join(BYTE10_MODES)}; got {self.byte10!r}"
+            )
+        if not (
+            isinstance(self.doppler_beta_s, (int, float))
+            and np.isfinite(self.doppler_beta_s)
+            and self.doppler_beta_s >= 0
+        ):
+            raise ConfigError(
+                f"doppler_beta_s must be a finite number >= 0, got {self.doppler_beta_s!r}"
+            )
+        if 1e6 / (self.rotation_hz * self.num_azimuths) < 1.0:
+            raise ConfigError("rotation_hz × num_azimuths exceeds 10⁶ azimuths per second")
+        for name in ("beam_rows", "sidelobe_rows"):
+            v = getattr(self, name)
+            if not isinstance(v, int) or v < 1:
+                raise ConfigError(f"{name} must be an integer >= 1, got {v!r}")
+        if self.sidelobe_rows < self.beam_rows:
+            raise ConfigError("sidelobe_rows must be >= beam_rows")
+
+    # ----------------------------------------------------------------- derived
+    @property
+    def scan_period_us(self) -> float:
+        """Duration of one scan (µs)."""
+        return 1e6 / self.rotation_hz
+
+    @property
+    def azimuth_period_us(self) -> float:
+        """Time between rows (µs), 625 for the default sensor."""
+        return 1e6 / (self.rotation_hz * self.num_azimuths)
+
+    @property
+    def wavelength_m(self) -> float:
+        """Carrier wavelength (m)."""
+        return SPEED_OF_LIGHT_M_S / self.carrier_hz
+
+    @property
+    def range_resolution_m(self) -> float:
+        """Range resolution ``c / 2B`` (m)."""
+        return SPEED_OF_LIGHT_M_S / (2.0 * self.bandwidth_hz)
+
+    @property
+    def max_range_m(self) -> float:
+        """Far edge of the last bin (m)."""
+        return self.range_offset_m + self.num_bins * self.bin_size_m
+
+    def row_offsets_us(self) -> NDArray[np.int64]:
+        """``(A,)`` time of each row after the scan's first row (µs)."""
+        return np.round(np.arange(self.num_azimuths) * self.azimuth_period_us).astype(np.int64)
+
+    def encoder_counts(self) -> NDArray[np.uint16]:
+        """``(A,)`` encoder count of each row."""
+        a = self.num_azimuths
+        c = np.round((np.arange(a) + 0.5) * self.encoder_size / a).astype(np.int64)
+        return np.mod(c, self.encoder_size).astype(np.uint16)
+
+    def azimuths(self) -> NDArray[np.float64]:
+        """``(A,)`` azimuth of each row (rad), exactly as a log reader computes it."""
+        return self.encoder_counts().astype(np.float64) / self.encoder_size * 2.0 * np.pi
+
+    def chirp_signs(self) -> NDArray[np.int8]:
+        """``(A,)`` +1 for up-chirp rows, −1 for down-chirp rows."""
+        rows = np.arange(self.num_azimuths)
+        up = rows % 2 == (0 if self.chirp == "even_up" else 1)
+        return np.where(up, 1, -1).astype(np.int8)
+
+    def byte10_flags(self) -> NDArray[np.uint8]:
+        """``(A,)`` byte-10 values written to each row."""
+        if self.byte10 == "valid":
+            return np.full(self.num_azimuths, 255, np.uint8)
+        return np.where(self.chirp_signs() > 0, 255, 0).astype(np.uint8)
+
+    @property
+    def log_chirp_convention(self) -> str:
+        """The ``chirp`` value for ``radar_config.json`` that describes these rows."""
+        return "byte10" if self.byte10 == "chirp" else self.chirp
+
+
+def _aperture_field(x: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Field pattern ``cos(πx) / (1 − 4x²)`` of a cosine-tapered aperture (1 at x = 0)."""
+    den = 1.0 - 4.0 * x * x
+    near = np.abs(den) < 1e-9
+    out = np.where(near, np.pi / 4.0, np.cos(np.pi * x) / np.where(near, 1.0, den))
+    return out
+
+
+class SensorModel:
+    """Tables and signal-chain functions derived from a :class:`SensorConfig`.
+
+    Args:
+        config: the sensor configuration.
+    """
+
+    def __init__(self, config: SensorConfig) -> None:
+        self.config = config
+        self.azimuths = config.azimuths()
+        self.row_offsets_us = config.row_offsets_us()
+        self.chirp = config.chirp_signs()
+        self.row_step = 2.0 * np.pi / config.num_azimuths
+        self.nfft = sfft.next_fast_len(config.num_bins + 160)
+
+    # ------------------------------------------------------------------ antenna
+    @cached_property
+    def _beam(self) -> tuple[float, float, NDArray[np.float32]]:
+        """Two-way gain table ``G(Δθ)`` (linear, 1 on boresight), smeared over a row."""
+        c = self.config
+        # Half-power point of |E|² for the cosine taper: solve |E(x)|² = 1/2 numerically.
+        xs = np.linspace(0.0, 1.0, 200001)
+        x_half = float(xs[np.argmin(np.abs(_aperture_field(xs) ** 2 - 0.5))])
+        d_over_lambda = x_half / np.sin(np.radians(c.beam_fwhm_deg) / 2.0)
+        half = (c.sidelobe_rows + 1.5) * self.row_step
+        step = min(self.row_step, np.radians(c.beam_fwhm_deg)) / 64.0
+        grid = np.arange(-half, half + step / 2, step)
+        floor = 10.0 ** (c.sidelobe_floor_db / 10.0)
+        # Average the two-way pattern over the row's dwell (the antenna turns 2π/A).
+        sub = (np.arange(32) + 0.5) / 32.0 - 0.5
+        ang = grid[:, None] + sub[None, :] * self.row_step
+        one_way = np.maximum(_aperture_field(d_over_lambda * np.sin(ang)) ** 2, floor)
+        two_way = np.mean(one_way * one_way, axis=1)
+        return float(-half), float(1.0 / step), (two_way / two_way.max()).astype(np.float32)
+
+    def beam_gain(self, dtheta: NDArray[np.floating]) -> NDArray[np.float32]:
+        """Two-way antenna gain (linear) at angle ``dtheta`` (rad) from a row's azimuth."""
+        lo, inv, table = self._beam
+        idx = np.rint((np.asarray(dtheta, dtype=np.float32) - np.float32(lo)) * np.float32(inv))
+        idx = np.clip(idx, 0, table.size - 1).astype(np.intp)
+        return table[idx]
+
+    # -------------------------------------------------------------- range chain
+    @cached_property
+    def range_window(self) -> NDArray[np.complex64]:
+        """``(nfft,)`` spectrum of the range response (beat-domain Hann window).
+
+        Its inverse FFT is the real, symmetric impulse response ``h`` with ``h[0] = 1``.
+        """
+        c = self.config
+        m = int(np.clip(round(self.nfft * c.bin_size_m / c.range_resolution_m), 3, self.nfft - 1))
+        m += 1 - m % 2  # odd, so the window is centred on sample 0 and h is real
+        w = np.zeros(self.nfft)
+        k = np.arange(m) - (m - 1) // 2
+        w[k % self.nfft] = 0.5 + 0.5 * np.cos(2.0 * np.pi * k / (m + 1))  # Hann, no zero ends
+        w *= self.nfft / w.sum()  # h[0] = Σ w / N = 1: unit peak response
+        return w.astype(np.complex64)
+
+    @cached_property
+    def noise_gain(self) -> float:
+        """``Σ h²``: the noise power gain of the range response."""
+        w = self.range_window.real.astype(np.float64)
+        return float(np.sum(w * w) / self.nfft)
+
+    def fill_complex_noise(
+        self, rng: np.random.Generator, field: NDArray[np.complex64], variance: NDArray[np.float64]
+    ) -> None:
+        """Overwrite bin ``i`` of every row with circular complex noise of power ``variance[i]``.
+
+        Bins from ``variance.size`` on (the FFT padding) are set to zero.
+
+        Each real and imaginary part is the sum of two independent uniform variates
+        (a triangular distribution), drawn straight from the generator's raw 64-bit
+        output, which is several times cheaper than Gaussian sampling for the ~3 M
+        values of a full-size scan. The range window then sums ~8 independent input
+        samples per output bin (``(Σh²)² / Σh⁴``), so the noise a log holds is Gaussian
+        to within an excess kurtosis of about −0.08 (Gaussian: 0) — indistinguishable
+        in a uint8 log-power image.
+        """
+        a, nb = field.shape[0], variance.size
+        raw = rng.bit_generator.random_raw(a * nb * 4 // 8 + 1).view(np.uint8)[: a * nb * 4]
+        u = raw.reshape(2, a, 2 * nb)
+        tri = np.add(u[0], u[1], dtype=np.int16)
+        tri -= 255  # two U{0..255} have mean 255 together; variance 2 · (256² − 1) / 12
+        # Per component, half the power; the same scale for the real and imaginary parts.
+        scale = np.sqrt(0.5 * variance / (2.0 * (256.0**2 - 1.0) / 12.0)).astype(np.float32)
+        flat = field.view(np.float32).reshape(a, -1)
+        np.multiply(tri, np.repeat(scale, 2)[None, :], out=flat[:, : 2 * nb])
+        flat[:, 2 * nb :] = 0.0
+
+    @cached_property
+    def radar_constant(self) -> float:
+        """``K`` of the radar equation, in noise units × m⁴ / m²."""
+        return float(
+            10 ** (self.config.snr_db_1m2_at_100m / 10.0) / self.range_gain(np.array([100.0]))[0]
+        )
+
+    def range_gain(self, r: NDArray[np.floating]) -> NDArray[np.float64]:
+        """``r⁻⁴ H(r) 10^(−α r / 10)``: everything in the radar equation that depends on range."""
+        c = self.config
+        r = np.maximum(np.asarray(r, dtype=np.float64), 0.05)
+        x2 = (r / c.stc_corner_m) ** 2
+        atm = 10.0 ** (-c.atmos_loss_db_per_km * r / 1e4)
+        return x2 / (1.0 + x2) * atm / r**4
+
+    def to_counts(self, amplitude: NDArray[np.float32]) -> NDArray[np.uint8]:
+        """Received amplitude ``|z|`` (√ noise units) → uint8 log scale, with soft saturation.
+
+        The receiver limits smoothly: ``P → P / (1 + (P / P_sat)²)^½``; then
+        ``q = offset + counts_per_db · 10 log10 P``, rounded down and clipped to [0, 255].
+        """
+        c = self.config
+        with np.errstate(divide="ignore"):
+            q = np.log10(amplitude)
+        q *= np.float32(20.0 * c.counts_per_db)
+        q += np.float32(c.noise_offset_counts)
+        # Saturation matters only within a few dB of P_sat: fix those few bins up.
+        knee = c.noise_offset_counts + c.counts_per_db * (c.saturation_db - 12.0)
+        hot = q > knee
+        if np.any(hot):
+            p_db = (q[hot] - c.noise_offset_counts) / c.counts_per_db
+            q[hot] -= np.float32(c.counts_per_db * 5.0) * np.log10(
+                1.0 + 10.0 ** ((2.0 * (p_db - c.saturation_db)) / 10.0)
+            ).astype(np.float32)
+        np.clip(q, 0.0, 255.0, out=q)
+        return q.astype(np.uint8)
+
+    def range_to_bin(self, r: NDArray[np.floating]) -> NDArray[np.float64]:
+        """Fractional bin index (bin ``i`` has its centre at ``offset + (i + ½) · size``)."""
+        c = self.config
+        return (np.asarray(r, dtype=np.float64) - c.range_offset_m) / c.bin_size_m - 0.5
