@@ -217,7 +217,7 @@ def test_log_without_ground_truth_replays_with_zero_reward(tmp_path, scan_factor
     assert len(out) == 6
     for _, r, _, _, info in out:
         assert r == 0.0 and info["has_ground_truth"] is False
-        assert "gt_relative" not in info and "drift_pct" not in info
+        assert "gt_relative" not in info and "drift_pct" not in info and "gt_pose" not in info
     reason = out[1][4]["reward_reason"]
     assert "no ground truth" in reason and str(log) in reason
     walk = integrate(np.tile([5.0, 0, 0], (5, 1)))  # the answers still integrate

@@ -57,6 +57,10 @@ def test_drift_is_undefined_without_motion_and_after_a_gap():
     track.add([1.0, 0, 0], [1.0, 0.0, 0.0])
     assert track.drift() is None
     np.testing.assert_allclose(track.agent_pose, [3.5, 0, 0])
+    blind = EpisodeTrack(has_ground_truth=False)
+    assert blind.gt_pose is None and blind.drift() is None
+    blind.add([1.0, 0, 0], None)
+    np.testing.assert_allclose(blind.agent, [[0, 0, 0], [1.0, 0, 0]])
 
 
 def test_reward_closed_forms():

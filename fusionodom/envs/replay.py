@@ -302,7 +302,7 @@ class RadarReplayEnv(gymnasium.Env):
         self._prev_idx: int | None = None
         self._accounted = idx  # the scan whose pose ends the track
         self._step = 0
-        self._track = EpisodeTrack()
+        self._track = EpisodeTrack(has_ground_truth=log.has_ground_truth)
         self._needs_reset = False
         obs = self._observe()
         info = self._info(skipped)

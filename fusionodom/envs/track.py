@@ -36,16 +36,23 @@ class EpisodeTrack:
     segments it completes, however long the episode.
 
     Args:
+        has_ground_truth: whether ground truth can come at all (``False``: the true
+            trajectory and the drift are unknown from the start).
         segment_lengths_m: the KITTI segment lengths (m).
     """
 
-    def __init__(self, segment_lengths_m: Sequence[float] = DEFAULT_SEGMENT_LENGTHS_M) -> None:
+    def __init__(
+        self,
+        *,
+        has_ground_truth: bool = True,
+        segment_lengths_m: Sequence[float] = DEFAULT_SEGMENT_LENGTHS_M,
+    ) -> None:
         self.lengths = np.asarray(tuple(segment_lengths_m), dtype=np.float64)
         self._agent = np.zeros((64, 3))
         self._gt = np.zeros((64, 3))
         self._dist = np.zeros(64)  # GT distance travelled up to each frame (m)
         self._n = 1  # frames so far (frame 0 is the origin)
-        self._gt_ok = True
+        self._gt_ok = bool(has_ground_truth)
         self._segments = 0
         self._t_sum = 0.0  # Σ ‖t(E)‖ / L over completed segments (m/m)
         self._r_sum = 0.0  # Σ |θ(E)| / L (rad/m)
