@@ -8,8 +8,9 @@ to the peak: fitting a parabola through the peak value ``y₀`` and its neighbou
     δ = ½ (y₋ − y₊) / (y₋ − 2 y₀ + y₊),   clamped to [−½, ½],
 
 which is differentiable in the three scores (and so in the images that produced them).
-The soft alternatives (softmax expectation and second moments) describe the whole
-surface and are used for the covariance.
+In 2-D the same idea uses the full quadratic (with the cross term) through the 3 × 3
+neighbourhood (:func:`refine_peak_2d`). The soft alternatives (softmax expectation and
+second moments) describe the whole surface and are used for the covariance.
 """
 
 from __future__ import annotations
@@ -61,25 +62,44 @@ def refine_peak_1d(scores: Tensor, circular: bool = False) -> tuple[Tensor, Tens
 
 
 def refine_peak_2d(volume: Tensor) -> tuple[Tensor, Tensor, Tensor]:
-    """Arg-max of ``(B, h, w)`` volumes with separable parabolic refinement.
+    """Arg-max of ``(B, h, w)`` volumes with a 2-D quadratic sub-pixel refinement.
+
+    Around the integer peak the volume is approximated by the quadratic with the same
+    central finite differences: gradient ``g = (∂_r, ∂_c)`` and Hessian
+    ``H = [[∂_rr, ∂_rc], [∂_rc, ∂_cc]]`` from the 3 × 3 neighbourhood. Its vertex
+    ``δ = −H⁻¹ g`` (clamped to ±1 pixel) also locates peaks elongated along a diagonal
+    (a wall at 45°), where separable 1-D parabolas are biased. Where ``H`` is not
+    negative definite, or at the border, the separable parabolic offsets are used.
 
     Returns:
         ``(index, offset, peak)``: ``(B, 2)`` integer (row, col) of the arg-max, ``(B, 2)``
-        sub-bin offsets along (row, col), and the ``(B,)`` peak value.
+        sub-pixel offsets along (row, col), and the ``(B,)`` peak value.
     """
     b, h, w = volume.shape
     flat = volume.reshape(b, -1).argmax(dim=-1)
     r, c = flat // w, flat % w
     bi = torch.arange(b, device=volume.device)
 
-    def at(rr: Tensor, cc: Tensor) -> Tensor:
-        return volume[bi, rr.clamp(0, h - 1), cc.clamp(0, w - 1)]
+    def at(dr: int, dc: int) -> Tensor:
+        return volume[bi, (r + dr).clamp(0, h - 1), (c + dc).clamp(0, w - 1)]
 
-    y0 = at(r, c)
-    off_r = parabolic_offset(at(r - 1, c), y0, at(r + 1, c))
-    off_c = parabolic_offset(at(r, c - 1), y0, at(r, c + 1))
-    off_r = torch.where((r > 0) & (r < h - 1), off_r, torch.zeros_like(off_r))
-    off_c = torch.where((c > 0) & (c < w - 1), off_c, torch.zeros_like(off_c))
+    y0 = at(0, 0)
+    inside = (r > 0) & (r < h - 1) & (c > 0) & (c < w - 1)
+    off_r = parabolic_offset(at(-1, 0), y0, at(1, 0))
+    off_c = parabolic_offset(at(0, -1), y0, at(0, 1))
+    gr = 0.5 * (at(1, 0) - at(-1, 0))
+    gc = 0.5 * (at(0, 1) - at(0, -1))
+    hrr = at(1, 0) - 2.0 * y0 + at(-1, 0)
+    hcc = at(0, 1) - 2.0 * y0 + at(0, -1)
+    hrc = 0.25 * (at(1, 1) - at(1, -1) - at(-1, 1) + at(-1, -1))
+    det = hrr * hcc - hrc * hrc
+    quad = inside & (hrr < 0) & (det > 0)
+    sd = torch.where(quad, det, torch.ones_like(det))
+    q_r = (-(hcc * gr - hrc * gc) / sd).clamp(-1.0, 1.0)
+    q_c = (-(hrr * gc - hrc * gr) / sd).clamp(-1.0, 1.0)
+    zero = torch.zeros_like(off_r)
+    off_r = torch.where(quad, q_r, torch.where(inside, off_r, zero))
+    off_c = torch.where(quad, q_c, torch.where(inside, off_c, zero))
     return torch.stack([r, c], -1), torch.stack([off_r, off_c], -1), y0
 
 

@@ -1,0 +1,189 @@
+"""Speed (and accuracy) of the estimators, measured side by side in one run.
+
+1. Correlative matching at 256² (0.25 m/px) on synthetic pairs with known motion
+   (up to ±3 m, ±5°): the Fourier matcher (Fast-MbyM style) against a
+   Masking-by-Moving-style exhaustive rotation search (``mbym_baseline.py``) at several
+   angle steps; the ratio is taken against the coarsest step that is at least as
+   accurate in rotation (RMS) as the Fourier matcher.
+2. The Doppler estimator on a 400 × 3600 scan (CTS350-X size): time per scan (each scan
+   is processed once; the pair step reuses the previous scan's cached velocity).
+
+Times are medians over repeats (this is a shared 2-core machine: single runs are noisy).
+
+    .venv/bin/python benchmarks/bench_estimators.py [--pairs 12] [--repeats 7]
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+from tqdm import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))  # the synthetic scan renderer of the tests
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+from mbym_baseline import mbym_match  # noqa: E402
+from synthetic_radar import render_scan, rich_scene  # noqa: E402
+
+from fusionodom.estimators.correlation import (  # noqa: E402
+    match_features,
+    match_images,
+    scan_features,
+)
+from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image  # noqa: E402
+from fusionodom.estimators.doppler import DopplerConfig, DopplerEstimator, scan_velocity  # noqa: E402
+
+
+def median_time(fn, repeats: int) -> float:
+    fn()  # warm-up (lazy tables, allocator)
+    runs = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        fn()
+        runs.append(time.perf_counter() - t0)
+    return statistics.median(runs)
+
+
+def make_pairs(n: int, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    est = CorrelativeEstimator(cart_resolution_m=0.25, cart_pixels=256)
+    out = []
+    for k in tqdm(range(n), desc="rendering pairs", leave=False):
+        pose = np.array([rng.uniform(-3, 3), rng.uniform(-3, 3), np.deg2rad(rng.uniform(-5, 5))])
+        sc = rich_scene(1000 + k)
+        a = render_scan(sc, (0, 0, 0), seed=2 * k)
+        b = render_scan(sc, pose, t0=1_600_000_000_250_000, seed=2 * k + 1)
+        ia = torch.from_numpy(scan_image(a, est.config)[0])
+        ib = torch.from_numpy(scan_image(b, est.config)[0])
+        out.append((a, b, ia, ib, pose))
+    return est, out
+
+
+def errors(poses, truth):
+    e = np.asarray(poses) - np.asarray(truth)
+    t = np.abs(e[:, :2])
+    r = np.abs(np.rad2deg(e[:, 2]))
+    return {
+        "t_rms": float(np.sqrt(np.mean(t**2))),
+        "t_max": float(t.max()),
+        "r_rms": float(np.sqrt(np.mean(r**2))),
+        "r_max": float(r.max()),
+    }
+
+
+def bench_correlative(n_pairs: int, repeats: int) -> None:
+    est, pairs = make_pairs(n_pairs)
+    s = est.settings
+    truth = [p[4] for p in pairs]
+    with torch.no_grad():
+        fourier = [match_images(p[2], p[3], s).pose[0].double().numpy() for p in pairs]
+        t_full = statistics.median(
+            median_time(lambda p=p: match_images(p[2], p[3], s), repeats) for p in pairs
+        )
+        feats = [scan_features(p[2][None], s) for p in pairs]
+        t_stream = statistics.median(
+            median_time(
+                lambda p=p, f=f: match_features(f, scan_features(p[3][None], s), s), repeats
+            )
+            for p, f in zip(pairs, feats, strict=True)
+        )
+        fe = errors(fourier, truth)
+        rows = [
+            ("fourier (both scans' features)", t_full, fe),
+            ("fourier (streaming)", t_stream, fe),
+        ]
+        mbym = {}
+        for step in (0.5, 0.25, 0.1):
+            poses = [mbym_match(p[2], p[3], s, 6.0, step).double().numpy() for p in pairs]
+            t = statistics.median(
+                median_time(
+                    lambda p=p, st=step: mbym_match(p[2], p[3], s, 6.0, st), max(3, repeats // 2)
+                )
+                for p in tqdm(pairs, desc=f"MbyM step {step}°", leave=False)
+            )
+            mbym[step] = (t, errors(poses, truth))
+            rows.append((f"MbyM ±6°, step {step}°", t, mbym[step][1]))
+    # Full estimator per pair in a stream (polar → Cartesian of the new scan included).
+    scans = [p[0] for p in pairs]
+
+    def stream():
+        e = CorrelativeEstimator(cart_resolution_m=0.25, cart_pixels=256)
+        for a, b in zip(scans[:-1], scans[1:], strict=True):
+            e.estimate(a, b)
+
+    t_est = median_time(stream, max(3, repeats // 2)) / (len(scans) - 1)
+    print(f"\nCorrelative matching, 256² at 0.25 m/px, {n_pairs} pairs (|t| ≤ 3 m, |θ| ≤ 5°)")
+    head = ("median ms", "t rms m", "t max m", "θ rms °", "θ max °")
+    print(
+        f"{'method':34s} "
+        + " ".join(f"{h:>10s}" if i == 0 else f"{h:>8s}" for i, h in enumerate(head))
+    )
+    for name, t, e in rows:
+        print(
+            f"{name:34s} {t * 1e3:10.1f} {e['t_rms']:8.3f} {e['t_max']:8.3f} "
+            f"{e['r_rms']:8.3f} {e['r_max']:8.3f}"
+        )
+    print(f"{'estimator.estimate (streaming)':34s} {t_est * 1e3:10.1f}  (incl. polar→Cartesian)")
+    for st, (t_m, e) in mbym.items():
+        verdict = "as accurate" if e["r_rms"] <= fe["r_rms"] else "less accurate"
+        print(
+            f"ratio MbyM step {st}° / Fourier: {t_m / t_full:5.1f}× "
+            f"(streaming {t_m / t_stream:5.1f}×)"
+            f"  — MbyM θ rms {e['r_rms']:.3f}° vs {fe['r_rms']:.3f}°: {verdict}"
+        )
+    ok = [st for st, (_, e) in mbym.items() if e["r_rms"] <= fe["r_rms"]]
+    step = max(ok) if ok else min(mbym)
+    t_m = mbym[step][0]
+    note = "" if ok else " (no step reaches the Fourier rotation accuracy; the finest is used)"
+    print(
+        f"equal accuracy: MbyM step {step}°{note}: {t_m * 1e3:.1f} ms vs Fourier "
+        f"{t_full * 1e3:.1f} ms → Fourier {t_m / t_full:.1f}× faster "
+        f"(streaming: {t_m / t_stream:.1f}×)"
+    )
+
+
+def bench_doppler(repeats: int) -> None:
+    sc = rich_scene(0, radius=150.0, n_points=1500)
+    v = (12.0, 0.8)
+    kw = dict(body_velocity=v, chirp="even_up", bins=3600, bin_size=0.0438, distort=True)
+    s0 = render_scan(sc, (0, 0, 0), seed=0, **kw)
+    s1 = render_scan(sc, (3, 0.2, 0), seed=1, t0=1_600_000_000_250_000, **kw)
+    cfg = DopplerConfig()
+    t_scan = median_time(lambda: scan_velocity(s0, cfg), repeats * 5)
+
+    def pair():
+        DopplerEstimator().estimate(s0, s1)
+
+    t_pair = median_time(pair, repeats * 2)
+    fit = scan_velocity(s0, cfg)
+    size = f"{s0.num_azimuths} × {s0.num_bins}"
+    print(f"\nDoppler on a {size} scan ({torch.get_num_threads()} torch threads)")
+    print(f"  per scan (radial velocities + fit): {t_scan * 1e3:.1f} ms  (target < 20 ms)")
+    print(f"  per pair with both scans uncached:  {t_pair * 1e3:.1f} ms")
+    print(
+        f"  fit: v = ({fit.v[0]:.3f}, {fit.v[1]:.3f}) m/s, truth {v}, "
+        f"inliers {fit.inliers}/{fit.measurements}"
+    )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--pairs", type=int, default=12)
+    ap.add_argument("--repeats", type=int, default=7)
+    ap.add_argument("--only", choices=("correlative", "doppler"), default=None)
+    args = ap.parse_args()
+    if args.only in (None, "correlative"):
+        bench_correlative(args.pairs, args.repeats)
+    if args.only in (None, "doppler"):
+        bench_doppler(args.repeats)
+
+
+if __name__ == "__main__":
+    main()
