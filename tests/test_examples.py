@@ -94,3 +94,23 @@ def test_custom_estimator(capsys, sim_log):
     rows = _rows(text, list(ns["METHODS"]))
     assert set(rows) == set(ns["METHODS"])
     assert all(len(v) == 3 for v in rows.values())
+
+
+def test_compare_fusers_rows_equal_pipeline_run(tmp_path, capsys, sim_log):
+    """Sharing the estimators between the lockstep agents changes no number."""
+    from fusionodom import Pipeline, PipelineConfig, RadarLog
+    from fusionodom.metrics import evaluate_relative
+    from fusionodom.pipeline import ground_truth_trajectory
+
+    args = ["--log", str(sim_log), "--cart-pixels", "64", "--out", str(tmp_path)]
+    assert load("compare_fusers.py")["main"](args) == 0
+    rows = _rows(capsys.readouterr().out, ["softmax", "kalman", "pose-graph"])
+    gt = ground_truth_trajectory(RadarLog(sim_log))
+    for fuser, (trans, rot, catastrophic, frames, _drift, _reward) in rows.items():
+        cfg = PipelineConfig(estimators=("correlative", "doppler"), fuser=fuser,
+                             estimator_options={"correlative": {"cart_pixels": 64}})
+        traj = Pipeline.from_config(cfg).run(RadarLog(sim_log), progress=False)
+        m = evaluate_relative(gt.relative, traj.relative)
+        assert trans == pytest.approx(m.translation_error_pct, abs=0.006)
+        assert rot == pytest.approx(m.rotation_error_deg_per_km, abs=0.006)
+        assert (catastrophic, frames) == (m.catastrophic_frames, m.frames)
