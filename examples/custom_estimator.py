@@ -19,6 +19,7 @@ from pathlib import Path
 import cv2
 import gymnasium
 import numpy as np
+from tqdm.auto import tqdm
 
 import fusionodom
 from fusionodom.core import Estimate, invalid_estimate
@@ -88,12 +89,14 @@ def main(argv: list[str] | None = None) -> int:
     with tempfile.TemporaryDirectory() as tmp:
         log = args.log
         if log is None:
-            from fusionodom.sim import SensorConfig, write_log
+            from fusionodom.sim import SensorConfig, num_scans, write_log
 
             sensor = SensorConfig(num_azimuths=args.azimuths, num_bins=args.bins,
                                   bin_size_m=args.bin_size)
-            s = write_log(Path(tmp) / "log", route=args.route, duration_s=args.duration,
-                          seed=args.seed, sensor=sensor)
+            with tqdm(total=num_scans(args.duration, sensor), desc="simulating", leave=False) as b:
+                s = write_log(Path(tmp) / "log", route=args.route, duration_s=args.duration,
+                              seed=args.seed, sensor=sensor,
+                              progress=lambda done, _total: b.update(done - b.n))
             log = s.path
             print(f"simulated {args.route!r}: {s.scans} scans, {s.distance_m:.0f} m")
         print(f"{'method':40s} {'trans. err %':>12s} {'rot. err deg/km':>16s} {'catastr.':>8s}")
@@ -106,13 +109,16 @@ def main(argv: list[str] | None = None) -> int:
             env = gymnasium.make("fusionodom/RadarReplay-v0", logs=[str(log)])
             obs, info = env.reset(options={"start": 0})
             est, gt = [], []
+            bar = tqdm(total=len(env.unwrapped.logs[0]), unit="scan", desc=label, leave=False)
             while True:
                 obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
+                bar.update(1)
                 if "gt_relative" in info:
                     est.append(info["agent_relative"])
                     gt.append(info["gt_relative"])
                 if terminated or truncated:
                     break
+            bar.close()
             env.close()
             if not gt:
                 print(f"{label:40s} (the log has no ground truth)")

@@ -19,6 +19,7 @@ from pathlib import Path
 import cv2
 import gymnasium
 import numpy as np
+from tqdm.auto import tqdm
 
 import fusionodom
 from fusionodom.envs import PipelineAgent
@@ -67,10 +68,13 @@ def main(argv: list[str] | None = None) -> int:
           f"{scan.duration_us / 1e3:.1f} ms sweep, mean power {obs['polar'].mean():.3f}, "
           f"Doppler modulation: {scan.has_doppler}")
     frame, total, steps = env.render(), 0.0, 0
+    n = len(env.unwrapped.logs[0]) if args.max_steps is None else args.max_steps
+    bar = tqdm(total=n, unit="scan", desc="replaying", leave=False)
     while True:
         obs, reward, terminated, truncated, info = env.step(agent.act(obs, info))
         frame = env.render()
         steps += 1
+        bar.update(1)
         total += reward
         pose = np.round(info["agent_relative"], 3).tolist()
         line = f"step {steps}: scored scan {info['scored_index']} answer {pose} reward {reward:.3f}"
@@ -78,9 +82,10 @@ def main(argv: list[str] | None = None) -> int:
             line += f" ({info['reward_reason']})"
         if "drift_pct" in info:
             line += f", drift {info['drift_pct']:.2f} % over {info['gt_path_length_m']:.1f} m"
-        print(line)
+        tqdm.write(line)
         if terminated or truncated or (args.max_steps is not None and steps >= args.max_steps):
             break
+    bar.close()
     print(f"{steps} steps, total reward {total:.3f}, ended by "
           f"{'end of log' if terminated else 'truncation' if truncated else '--max-steps'}")
     out = Path(args.out)
