@@ -2,7 +2,8 @@
 
 For each scan the renderer
 
-1. gathers the static scatterers within range (tile index) and the agents' ones;
+1. gathers the static scatterers within range (tile index), the agents' ones and a
+   fresh draw of the leaves of the foliage within range;
 2. finds, for every scatterer, the row whose beam sweeps across it, solving
    ``a_j = bearing_j(p)`` by fixed-point iteration with the sensor pose of row ``j``
    (the sensor moves during the sweep);
@@ -14,8 +15,7 @@ For each scan the renderer
    * closing speed ``u = (v_sensor − v_target) · e`` (``e``: unit line of sight);
    * apparent range ``r' = r + c_j β u`` (``c_j = ±1``: up/down chirp);
    * power ``P = K σ f(θ_inc) G(Δθ) r⁻⁴ H(r) · T_foliage · visible``;
-   * phase ``4π r / λ + φ₀`` (plus a fresh random phase and amplitude per scan for
-     foliage: leaves move by more than a wavelength between scans);
+   * phase ``4π r / λ + φ₀``;
 
 4. adds multipath ghosts (mirror images seen through mirror walls are scatterers of
    their own; double bounces off the ego vehicle appear at ``2r`` with ``2u``);
@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from fusionodom.sim.occlusion import OcclusionBuffer, build_occlusion
 from fusionodom.sim.sensor import SensorModel
-from fusionodom.sim.world import FOLIAGE, Scatterers, Scene
+from fusionodom.sim.world import Scatterers, Scene
 
 __all__ = ["ScanGeometry", "ScanRenderer", "render_scan", "scan_geometry"]
 
@@ -98,9 +98,12 @@ class _Candidates:
 
 
 def _gather(
-    scene: Scene, model: SensorModel, geo: ScanGeometry
+    scene: Scene, model: SensorModel, geo: ScanGeometry, rng: np.random.Generator
 ) -> tuple[_Candidates, NDArray[np.float64], NDArray[np.float64], OcclusionBuffer]:
-    """Candidate scatterers, per-owner row poses/velocities and the occlusion buffer."""
+    """Candidate scatterers, per-owner row poses/velocities and the occlusion buffer.
+
+    This scan's leaves are drawn here (a fresh realisation of the foliage medium).
+    """
     cfg = model.config
     a = cfg.num_azimuths
     mid = geo.poses[a // 2]
@@ -111,9 +114,18 @@ def _gather(
     pts = world.scatterers.xy[idx]
     near = np.hypot(pts[:, 0] - mid[0], pts[:, 1] - mid[1]) <= reach
     idx = idx[near]
+    leaves = (
+        world.leaves.sample(world.leaves_near(mid, reach), rng)
+        if world.leaves is not None
+        else None
+    )
     parts = [world.scatterers.take(idx)]
     owners = [np.zeros(idx.size, np.intp)]
     approx = [world.scatterers.xy[idx]]
+    if leaves is not None and len(leaves):
+        parts.append(leaves)
+        owners.append(np.zeros(len(leaves), np.intp))
+        approx.append(leaves.xy)
     # Owner 0 is the static world: identity pose, zero velocity.
     owner_pose = [np.zeros((a, 3))]
     owner_vel = [np.zeros((a, 2))]
@@ -231,29 +243,20 @@ class ScanRenderer:
 
         Args:
             geo: timing and ego motion of this scan (:func:`scan_geometry`).
-            rng: this scan's random generator (foliage scintillation, receiver noise).
+            rng: this scan's random generator (leaves, receiver noise).
         """
         scene, model = self.scene, self.model
         cfg = model.config
         a, nb = cfg.num_azimuths, cfg.num_bins
-        cand, pose_tab, vel_tab, occ = _gather(scene, model, geo)
+        cand, pose_tab, vel_tab, occ = _gather(scene, model, geo, rng)
         sc = cand.sc
         n = len(sc)
-
-        # Foliage scintillates: a fresh amplitude (Rayleigh) and phase every scan.
-        fol = sc.material == FOLIAGE
-        scint_pow = np.ones(n, np.float64)
-        scint_phase = np.zeros(n, np.float64)
-        nf = int(fol.sum())
-        if nf:
-            scint_pow[fol] = rng.exponential(1.0, nf)
-            scint_phase[fol] = rng.uniform(0.0, _TWO_PI, nf)
 
         out: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]] = []
         if n:
             j0 = _assign_rows(cand.approx_xy, model, geo)
             keep, p0, strong, ghost = _scatterer_power(
-                sc, cand.owner, j0, scint_pow, model, geo, pose_tab, occ
+                sc, cand.owner, j0, model, geo, pose_tab, occ
             )
             ii = np.flatnonzero(keep)
             groups = []
@@ -268,20 +271,7 @@ class ScanRenderer:
             if groups:
                 pi = np.concatenate([g[0] for g in groups])
                 pj = np.concatenate([g[1] for g in groups])
-                _pairs(
-                    sc,
-                    cand.owner,
-                    pi,
-                    pj,
-                    p0,
-                    ghost,
-                    scint_phase,
-                    model,
-                    geo,
-                    pose_tab,
-                    vel_tab,
-                    out,
-                )
+                _pairs(sc, cand.owner, pi, pj, p0, ghost, model, geo, pose_tab, vel_tab, out)
 
         # Noise and clutter first (they overwrite the buffer), then leakage and returns.
         field = self._field
@@ -349,7 +339,6 @@ def _scatterer_power(
     sc: Scatterers,
     owner: NDArray[np.intp],
     j0: NDArray[np.intp],
-    scint_pow: NDArray[np.float64],
     model: SensorModel,
     geo: ScanGeometry,
     pose_tab: NDArray[np.float64],
@@ -399,13 +388,7 @@ def _scatterer_power(
     vis = np.where(real, occ.visible(cell, r, sc.segment), occ.seen_through(cell, sc.mirror))
     trans = occ.foliage_loss(cell, np.where(real, r, np.minimum(r, occ.z[cell])))
     gain_r = model.range_gain(r).astype(np.float32)
-    power = (
-        (np.float32(model.radar_constant) * sc.rcs)
-        * scint_pow.astype(np.float32)
-        * f_inc
-        * gain_r
-        * trans
-    )
+    power = (np.float32(model.radar_constant) * sc.rcs) * f_inc * gain_r * trans
     keep = vis & (power > 1e-3) & (r <= cfg.max_range_m + 1.0)
     strong = power >= 10 ** (cfg.sidelobe_min_snr_db / 10.0)
     # A double bounce via the ego car needs the face square to the line of sight.
@@ -420,7 +403,6 @@ def _pairs(
     pj: NDArray[np.intp],
     p0: NDArray[np.float32],
     ghost: NDArray[np.bool_],
-    scint_phase: NDArray[np.float64],
     model: SensorModel,
     geo: ScanGeometry,
     pose_tab: NDArray[np.float64],
@@ -459,7 +441,7 @@ def _pairs(
     r_k, u_k, rows = r[keep], u[keep], pj[keep]
     shift = model.chirp[rows].astype(np.float32) * np.float32(cfg.doppler_beta_s)
     phase = np.float32(4.0 * np.pi / cfg.wavelength_m) * r_k
-    phase += (sc.phase[pi[keep]] + scint_phase[pi[keep]]).astype(np.float32)
+    phase += sc.phase[pi[keep]]
     out.append(_deposit(rows, r_k + shift * u_k, amp, phase, model))
     # Double bounce via the ego vehicle: twice the range, twice the closing speed.
     g2 = np.flatnonzero(ghost[pi[keep]])

@@ -5,7 +5,7 @@
             building facade, a U-turn in front of it and away again; starts
             with 2 s standing still
 ``tunnel``  a long straight rural lane walled by continuous hedges / trees on
-            both sides (a "tunnel of trees"): foliage that scintillates from scan
+            both sides (a "tunnel of trees"): foliage that decorrelates from scan
             to scan, no point features, speed varying between about 5 and 16 m/s
 ``campus``  a feature-rich science park: a grid of streets with 90° turns,
             buildings (some glass: multipath mirrors), lamp posts, signs, trees,

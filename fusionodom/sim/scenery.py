@@ -7,7 +7,7 @@ with radar properties typical at 77 GHz (RCS values are peak values in m²):
 building face       dense diffuse samples (0.3 m² per metre of wall), specular lobe
                     ×10 at normal incidence, opaque, optionally a multipath mirror
 hedge / tree crown  random foliage scatterers (0.01 m² each, ~25 per m² in the outer
-                    2.5 m), scintillating scan to scan, attenuating 3 dB/m one way
+                    2.5 m), drawn afresh every scan, attenuating 3 dB/m one way
 trunk               isotropic 3 m², opaque 0.4 m square
 lamp post / pole    isotropic 3–10 m²
 sign                flat plate: 1 m² diffuse, specular ×30 facing the road
@@ -24,7 +24,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import FOLIAGE, Scatterers, Segments, WorldBuilder
+from fusionodom.sim.world import Scatterers, Segments, WorldBuilder
 
 __all__ = [
     "add_building",
@@ -126,7 +126,7 @@ def add_tree(
     ang = np.linspace(0.0, 2 * np.pi, 12, endpoint=False) + b.rng.uniform(0, 2 * np.pi)
     rad = crown_radius_m * b.rng.uniform(0.85, 1.0, ang.size)
     poly = c + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
-    b.add_polygon_foliage(poly, density_per_m2=density_per_m2, rcs_m2=leaf_rcs_m2, skin_m=2.5)
+    b.add_polygon_foliage(poly, density_per_m2=density_per_m2, rcs_m2=leaf_rcs_m2)
 
 
 def add_hedge(
@@ -147,35 +147,31 @@ def add_hedge(
     The hedge's inner face runs at lateral offset ``face_offset_m`` (negative: left)
     and it extends ``depth_m`` further away from the road. Its foliage volume is a chain
     of convex quads of ``piece_m`` metres (shared edges cancel in the attenuation);
-    scatterers are uniform in the outer ``skin_m`` (deeper ones are never seen). There
-    is nothing along it that repeats or stands out: a straight hedge looks the same
-    wherever the car is.
+    leaves are drawn afresh every scan in the outer ``skin_m`` (deeper ones are never
+    seen). There is nothing along it that repeats or stands out: a straight hedge
+    looks the same wherever the car is.
     """
     side = 1.0 if face_offset_m >= 0 else -1.0
     d_in = face_offset_m
     d_out = face_offset_m + side * depth_m
+    d_skin = face_offset_m + side * min(skin_m, depth_m)
     edges = np.arange(s_start, s_end + 1e-9, piece_m)
     if edges[-1] < s_end:
         edges = np.append(edges, s_end)
     for s0, s1 in zip(edges[:-1], edges[1:], strict=True):
-        corners = np.array(
-            [
-                path.offset_pose(s0, d_in)[:2],
-                path.offset_pose(s1, d_in)[:2],
-                path.offset_pose(s1, d_out)[:2],
-                path.offset_pose(s0, d_out)[:2],
-            ]
-        )
-        b.add_foliage_edges_only(corners)
-    length = s_end - s_start
-    skin = min(skin_m, depth_m)
-    n = b.rng.poisson(density_per_m2 * length * skin)
-    s = b.rng.uniform(s_start, s_end, n)
-    d = d_in + side * b.rng.uniform(0.0, skin, n)
-    xy = path.offset_pose(s, 0.0)
-    psi = xy[:, 2]
-    pts = np.stack([xy[:, 0] - d * np.sin(psi), xy[:, 1] + d * np.cos(psi)], axis=1)
-    b.add_points(pts, leaf_rcs_m2 * b.rng.exponential(1.0, n), material=FOLIAGE)
+
+        def quad(d_a: float, d_b: float, s0: float = s0, s1: float = s1) -> NDArray[np.float64]:
+            return np.array(
+                [
+                    path.offset_pose(s0, d_a)[:2],
+                    path.offset_pose(s1, d_a)[:2],
+                    path.offset_pose(s1, d_b)[:2],
+                    path.offset_pose(s0, d_b)[:2],
+                ]
+            )
+
+        b.add_foliage_volume(quad(d_in, d_out))
+        b.add_leaves(quad(d_in, d_skin), density_per_m2=density_per_m2, rcs_m2=leaf_rcs_m2)
 
 
 def add_kerb(

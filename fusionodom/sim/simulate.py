@@ -20,7 +20,6 @@ Ground truth per scan (:class:`ScanTruth`):
 
 from __future__ import annotations
 
-import threading
 from collections.abc import Callable, Iterator
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
@@ -34,7 +33,7 @@ from fusionodom.errors import SimulationError
 from fusionodom.geometry import between
 from fusionodom.io import LogWriter, RadarConfig
 from fusionodom.sim.render import ScanRenderer, scan_geometry
-from fusionodom.sim.routes import RouteOptions, build_route
+from fusionodom.sim.routes import RouteOptions, build_route, check_route_name
 from fusionodom.sim.sensor import SensorConfig, SensorModel
 from fusionodom.sim.world import Scene
 
@@ -157,7 +156,7 @@ def simulate(
         scene: world, ego motion and agents (:func:`fusionodom.sim.build_route` or
             a hand-made one).
         sensor: the radar (CTS350-X defaults).
-        seed: seeds the per-scan randomness (noise, scintillation); scan ``k`` uses
+        seed: seeds the per-scan randomness (leaves, noise); scan ``k`` uses
             ``SeedSequence([seed, 1, k])``, so any scan can be re-rendered alone.
         start_time_us: UNIX time of the route's ``t = 0`` (µs).
         duration_s: how long to simulate (s); the scene's duration by default.
@@ -240,6 +239,7 @@ def simulate_route(
     always give bit-identical scans.
     """
     sensor = sensor or SensorConfig()
+    check_route_name(route)
     _check_duration(duration_s, sensor, f"route {route!r}")
     scene = build_route(route, duration_s=float(duration_s), seed=seed, options=options)
     yield from simulate(scene, sensor=sensor, seed=seed, start_time_us=start_time_us)
@@ -258,8 +258,9 @@ def write_scene_log(
     """Simulate ``scene`` and write it as a log directory (real Navtech layout).
 
     Writes ``radar/<timestamp>.png``, ``radar.timestamps``, ``radar_config.json``,
-    ``gt/radar_odometry.csv`` and ``gt/velocity.csv`` with :class:`fusionodom.io.LogWriter`.
-    PNG encoding runs on a second thread while the next scan is rendered.
+    ``gt/radar_odometry.csv`` and ``gt/velocity.csv`` with
+    :class:`fusionodom.io.LogWriter`. PNG encoding runs on a second thread while the
+    next scan is rendered.
 
     Args:
         out_dir: the log directory; an existing log there is only replaced with ``force``.
@@ -275,29 +276,37 @@ def write_scene_log(
         SimulationError: the duration is too short.
     """
     sensor = sensor or SensorConfig()
-    n = _check_duration(scene.duration_s, sensor, f"simulate({scene.name!r})")
-    out = Path(out_dir)
+    _check_duration(scene.duration_s, sensor, f"simulate({scene.name!r})")
+    with LogWriter(Path(out_dir), config=radar_config_for(sensor), force=force) as writer:
+        return _write_into(writer, lambda: scene, sensor, seed, start_time_us, progress)
+
+
+def _write_into(
+    writer: LogWriter,
+    make_scene: Callable[[], Scene],
+    sensor: SensorConfig,
+    seed: int,
+    start_time_us: int,
+    progress: Callable[[int, int], None] | None,
+) -> SimulationSummary:
+    """Render every scan into an open writer, then write the ground truth."""
+    scene = make_scene()
+    n = num_scans(scene.duration_s, sensor)
     ts: list[int] = []
     poses: list[NDArray[np.float64]] = []
     vels: list[NDArray[np.float64]] = []
-    lock = threading.Lock()
     done = [0]
-    with (
-        LogWriter(out, config=radar_config_for(sensor), force=force) as writer,
-        ThreadPoolExecutor(max_workers=1) as pool,
-    ):
+
+    def write(scan: RadarScan) -> None:
+        writer.write(scan)
+        done[0] += 1
+        if progress is not None:
+            progress(done[0], n)
+
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="png") as pool:
         pending: list[Future[None]] = []
-
-        def write(scan: RadarScan) -> None:
-            writer.write(scan)
-            with lock:
-                done[0] += 1
-                if progress is not None:
-                    progress(done[0], n)
-
         for item in simulate(scene, sensor=sensor, seed=seed, start_time_us=start_time_us):
-            # Keep at most two scans queued so memory stays flat on long logs.
-            pending = [f for f in pending if not f.done()]
+            # At most two scans queued for encoding, so memory stays flat on long logs.
             while len(pending) >= 2:
                 pending.pop(0).result()
             pending.append(pool.submit(write, item.scan))
@@ -306,14 +315,14 @@ def write_scene_log(
             vels.append(item.truth.velocity)
         for f in pending:
             f.result()
-        t = np.asarray(ts, dtype=np.int64)
-        p = np.asarray(poses).reshape(-1, 3)
-        rel = between(p[:-1], p[1:]) if len(p) > 1 else np.zeros((0, 3))
-        writer.write_odometry(t[:-1], t[1:], rel)
-        writer.write_velocity(t, np.asarray(vels).reshape(-1, 3))
+    t = np.asarray(ts, dtype=np.int64)
+    p = np.asarray(poses).reshape(-1, 3)
+    rel = between(p[:-1], p[1:]) if len(p) > 1 else np.zeros((0, 3))
+    writer.write_odometry(t[:-1], t[1:], rel)
+    writer.write_velocity(t, np.asarray(vels).reshape(-1, 3))
     dist = float(np.sum(np.hypot(*np.diff(p[:, :2], axis=0).T))) if len(p) > 1 else 0.0
     return SimulationSummary(
-        path=str(out),
+        path=str(writer.path),
         route=scene.name,
         seed=int(seed),
         scans=len(ts),
@@ -336,8 +345,19 @@ def write_log(
 ) -> SimulationSummary:
     """Simulate a named route and write it as a log directory.
 
-    Arguments are checked (route name, duration, output directory) before anything
-    is generated or written.
+    The route name, the duration and the output directory are checked before the
+    world is generated or anything is written.
+
+    Args:
+        out_dir: the log directory.
+        route: one of :func:`fusionodom.sim.route_names`.
+        duration_s: how long to drive (s); whole scans only.
+        seed: seeds the world, the drive, the traffic and the per-scan noise.
+        sensor: the radar (CTS350-X defaults).
+        options: route knobs (:class:`fusionodom.sim.RouteOptions`).
+        force: replace an existing log in ``out_dir``.
+        start_time_us: UNIX time of the route's ``t = 0`` (µs).
+        progress: called as ``progress(done, total)`` after each scan is written.
 
     Raises:
         ConfigError: unknown route name (the message lists the valid ones).
@@ -345,14 +365,14 @@ def write_log(
         OutputExistsError: ``out_dir`` already holds a log and ``force`` is false.
     """
     sensor = sensor or SensorConfig()
+    check_route_name(route)
     _check_duration(duration_s, sensor, f"route {route!r}")
-    scene = build_route(route, duration_s=float(duration_s), seed=seed, options=options)
-    return write_scene_log(
-        out_dir,
-        scene,
-        sensor=sensor,
-        seed=seed,
-        force=force,
-        start_time_us=start_time_us,
-        progress=progress,
-    )
+    with LogWriter(Path(out_dir), config=radar_config_for(sensor), force=force) as writer:
+        return _write_into(
+            writer,
+            lambda: build_route(route, duration_s=float(duration_s), seed=seed, options=options),
+            sensor,
+            seed,
+            start_time_us,
+            progress,
+        )

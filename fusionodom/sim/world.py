@@ -12,8 +12,14 @@ Everything is 2-D (the radar scans a horizontal fan) in the world frame of
   ones return ``σ`` from every side.
 * **Opaque segments** (``Segments``) shadow everything behind them (walls, car bodies,
   trunks). Those marked as mirrors also create multipath ghosts.
-* **Foliage volumes** (convex polygons, stored as their edges) attenuate what lies
-  inside and behind them by ``foliage_loss_db_per_m`` one way.
+* **Foliage** is a random medium. Its volumes (convex polygons, stored as their
+  edges) attenuate what lies inside and behind them by ``foliage_loss_db_per_m`` one
+  way, and their outer skin (:class:`FoliageMedium`, triangles) is filled *afresh every
+  scan* with a Poisson field of leaf scatterers (density ``ρ`` per m², exponential
+  RCS, uniform phase): at 77 GHz (λ ≈ 4 mm) any wind re-arranges the dominant leaves
+  between scans, so foliage keeps its mean return but its speckle and texture
+  decorrelate completely from scan to scan. Trunks and branches are ordinary, fixed
+  scatterers.
 * **Agents** (:class:`Agent`) carry their own scatterers and segments in their body
   frame and move along a :class:`~fusionodom.sim.trajectory.Trajectory`.
 
@@ -35,6 +41,7 @@ __all__ = [
     "Scatterers",
     "Segments",
     "FoliageEdges",
+    "FoliageMedium",
     "Agent",
     "World",
     "WorldBuilder",
@@ -45,7 +52,7 @@ __all__ = [
 
 #: Material classes (for the per-scan behaviour of a scatterer).
 SOLID = 0  # static in time
-FOLIAGE = 1  # scintillates: a fresh phase and amplitude every scan (leaves move in the wind)
+FOLIAGE = 1  # leaves: drawn afresh every scan from a FoliageMedium
 
 
 @dataclass(frozen=True, eq=False)
@@ -181,6 +188,64 @@ class FoliageEdges:
 
 
 @dataclass(frozen=True, eq=False)
+class FoliageMedium:
+    """Where leaves scatter: triangles filled with a fresh Poisson field every scan.
+
+    Attributes:
+        triangles: ``(T, 3, 2)`` corners (world, m).
+        density: ``(T,)`` scatterers per square metre.
+        rcs: ``(T,)`` mean RCS of one scatterer (m²); each draw is exponential.
+    """
+
+    triangles: NDArray[np.float64]
+    density: NDArray[np.float64]
+    rcs: NDArray[np.float64]
+
+    def __len__(self) -> int:
+        return int(self.density.size)
+
+    @property
+    def areas(self) -> NDArray[np.float64]:
+        """``(T,)`` triangle areas (m²)."""
+        a, b, c = self.triangles[:, 0], self.triangles[:, 1], self.triangles[:, 2]
+        return 0.5 * np.abs(
+            (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+        )
+
+    def sample(self, idx: NDArray[np.intp], rng: np.random.Generator) -> Scatterers:
+        """One realisation of the leaves in triangles ``idx``.
+
+        Counts are Poisson with mean ``ρ · area``; points are uniform in each triangle
+        (``a + (b − a)·u + (c − a)·v``, folding ``u + v > 1`` back inside).
+        """
+        if idx.size == 0:
+            return Scatterers.empty()
+        counts = rng.poisson(self.density[idx] * self.areas[idx])
+        tri = np.repeat(idx, counts)
+        n = tri.size
+        if n == 0:
+            return Scatterers.empty()
+        u = rng.random(n)
+        v = rng.random(n)
+        flip = u + v > 1.0
+        u[flip], v[flip] = 1.0 - u[flip], 1.0 - v[flip]
+        t = self.triangles[tri]
+        xy = t[:, 0] + (t[:, 1] - t[:, 0]) * u[:, None] + (t[:, 2] - t[:, 0]) * v[:, None]
+        return Scatterers(
+            xy=xy,
+            rcs=(self.rcs[tri] * rng.exponential(1.0, n)).astype(np.float32),
+            normal=np.zeros((n, 2), np.float32),
+            two_sided=np.zeros(n, bool),
+            specular=np.zeros(n, np.float32),
+            phase=rng.uniform(0.0, 2 * np.pi, n).astype(np.float32),
+            material=np.full(n, FOLIAGE, np.int8),
+            segment=np.full(n, -1, np.int32),
+            ghost_2r=np.zeros(n, bool),
+            mirror=np.full(n, -1, np.int32),
+        )
+
+
+@dataclass(frozen=True, eq=False)
 class Agent:
     """A moving object (a car) with its own trajectory.
 
@@ -229,7 +294,8 @@ class World:
     Attributes:
         scatterers: every static scatterer, sorted by tile.
         segments: opaque segments (static).
-        foliage: foliage polygon edges.
+        foliage: foliage polygon edges (attenuation).
+        leaves: where foliage scatters (sampled afresh every scan).
         foliage_loss_db_per_m: one-way attenuation inside foliage (dB/m).
         tile_m: tile size of the index (m).
     """
@@ -237,6 +303,7 @@ class World:
     scatterers: Scatterers
     segments: Segments
     foliage: FoliageEdges
+    leaves: FoliageMedium | None = None
     foliage_loss_db_per_m: float = 3.0
     tile_m: float = 32.0
     _tile_keys: NDArray[np.int64] = field(default=None, repr=False)  # type: ignore[assignment]
@@ -282,6 +349,16 @@ class World:
         d = np.hypot(self._seg_centre[:, 0] - c[0], self._seg_centre[:, 1] - c[1])
         return np.flatnonzero(d <= radius + self._seg_half)
 
+    def leaves_near(self, centre: ArrayLike, radius: float) -> NDArray[np.intp]:
+        """Indices of leaf triangles that may come within ``radius`` of ``centre``."""
+        if self.leaves is None or len(self.leaves) == 0:
+            return np.zeros(0, np.intp)
+        c = np.asarray(centre, dtype=np.float64)[:2]
+        t = self.leaves.triangles
+        mid = t.mean(axis=1)
+        half = np.max(np.hypot(t[:, :, 0] - mid[:, None, 0], t[:, :, 1] - mid[:, None, 1]), axis=1)
+        return np.flatnonzero(np.hypot(mid[:, 0] - c[0], mid[:, 1] - c[1]) <= radius + half)
+
     def foliage_near(self, centre: ArrayLike, radius: float) -> NDArray[np.intp]:
         """Indices of foliage edges that may come within ``radius`` of ``centre``."""
         c = np.asarray(centre, dtype=np.float64)[:2]
@@ -296,6 +373,7 @@ def build_world(
     segments: Segments,
     foliage: FoliageEdges,
     *,
+    leaves: FoliageMedium | None = None,
     foliage_loss_db_per_m: float = 3.0,
     tile_m: float = 32.0,
 ) -> World:
@@ -318,6 +396,7 @@ def build_world(
         scatterers=sc,
         segments=segments,
         foliage=foliage,
+        leaves=leaves,
         foliage_loss_db_per_m=float(foliage_loss_db_per_m),
         tile_m=float(tile_m),
         _tile_keys=keys.astype(np.int64),
@@ -450,6 +529,9 @@ class WorldBuilder:
         self._p1: list[NDArray[np.float64]] = []
         self._mirror: list[float] = []
         self._fe: list[tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]] = []
+        self._tri: list[NDArray[np.float64]] = []
+        self._tri_density: list[NDArray[np.float64]] = []
+        self._tri_rcs: list[NDArray[np.float64]] = []
 
     # ------------------------------------------------------------------ primitives
     def add_points(
@@ -505,6 +587,7 @@ class WorldBuilder:
         rcs_per_m: float,
         spacing_m: float = 0.06,
         normal_side: int = 1,
+        facing: ArrayLike | None = None,
         two_sided: bool = False,
         specular: float = 10.0,
         opaque: bool = True,
@@ -525,6 +608,8 @@ class WorldBuilder:
             spacing_m: distance between samples (m); well below the range resolution.
             normal_side: +1 for the normal to the right of ``p0 → p1`` (seen from
                 above, y right), −1 for the left.
+            facing: a point the returning face looks towards (overrides
+                ``normal_side``); e.g. the road for a building front.
             two_sided: return from both faces (fences, free-standing walls).
             specular: specular lobe peak relative to the diffuse return.
             opaque: also add an opaque segment (returned index, else −1).
@@ -542,7 +627,12 @@ class WorldBuilder:
         if length <= 1e-9:
             return -1
         t_hat = d / length
-        n_hat = np.array([-t_hat[1], t_hat[0]]) * normal_side
+        n_hat = np.array([-t_hat[1], t_hat[0]])
+        if facing is not None:
+            toward = np.asarray(facing, dtype=np.float64) - 0.5 * (a + b)
+            n_hat = n_hat if float(n_hat @ toward) >= 0 else -n_hat
+        else:
+            n_hat = n_hat * normal_side
         seg = self.add_segment(a, b, mirror=mirror) if opaque else -1
         n = max(1, int(np.ceil(length / spacing_m)))
         u = (np.arange(n) + self.rng.uniform(0.0, 1.0, n)) / n
@@ -564,50 +654,11 @@ class WorldBuilder:
         )
         return seg
 
-    def add_polygon_foliage(
-        self,
-        vertices: ArrayLike,
-        *,
-        density_per_m2: float,
-        rcs_m2: float,
-        skin_m: float | None = None,
-    ) -> None:
-        """A convex foliage volume with random leaf/branch scatterers inside it.
-
-        Args:
-            vertices: ``(K, 2)`` corners of a convex polygon, in order.
-            density_per_m2: scatterers per square metre (plan view).
-            rcs_m2: mean RCS of one scatterer (exponentially distributed).
-            skin_m: only sample scatterers within this distance of the polygon's
-                boundary (deeper ones are attenuated to nothing); ``None`` fills it.
-        """
+    def add_foliage_volume(self, vertices: ArrayLike) -> None:
+        """A convex foliage polygon that attenuates what is inside and behind it."""
         v = np.asarray(vertices, dtype=np.float64)
         if v.ndim != 2 or v.shape[0] < 3:
             raise SimulationError("a foliage polygon needs at least 3 vertices")
-        c = v.mean(axis=0)
-        p0 = v
-        p1 = np.roll(v, -1, axis=0)
-        e = p1 - p0
-        nrm = np.stack([-e[:, 1], e[:, 0]], axis=1)
-        nrm /= np.maximum(np.hypot(nrm[:, 0], nrm[:, 1]), 1e-12)[:, None]
-        flip = np.einsum("ij,ij->i", nrm, 0.5 * (p0 + p1) - c) < 0
-        nrm[flip] *= -1
-        self._fe.append((p0, p1, nrm))
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        area_box = float(np.prod(hi - lo))
-        n_try = self.rng.poisson(density_per_m2 * area_box)
-        pts = lo + self.rng.uniform(0, 1, (n_try, 2)) * (hi - lo)
-        # Signed distance inside = min over edges of (point − edge start) · (−outward).
-        depth = np.min(np.einsum("nij,ij->ni", p0[None, :, :] - pts[:, None, :], nrm), axis=1)
-        keep = depth >= 0
-        if skin_m is not None:
-            keep &= depth <= skin_m
-        pts = pts[keep]
-        self.add_points(pts, rcs_m2 * self.rng.exponential(1.0, pts.shape[0]), material=FOLIAGE)
-
-    def add_foliage_edges_only(self, vertices: ArrayLike) -> None:
-        """A convex foliage polygon that attenuates but holds no scatterers of its own."""
-        v = np.asarray(vertices, dtype=np.float64)
         c = v.mean(axis=0)
         p0, p1 = v, np.roll(v, -1, axis=0)
         e = p1 - p0
@@ -616,6 +667,30 @@ class WorldBuilder:
         flip = np.einsum("ij,ij->i", nrm, 0.5 * (p0 + p1) - c) < 0
         nrm[flip] *= -1
         self._fe.append((p0, p1, nrm))
+
+    def add_leaves(self, vertices: ArrayLike, *, density_per_m2: float, rcs_m2: float) -> None:
+        """Leaf scatterers in a convex polygon, drawn afresh every scan.
+
+        Args:
+            vertices: ``(K, 2)`` corners in order (world, m).
+            density_per_m2: mean number of scatterers per square metre.
+            rcs_m2: mean RCS of one scatterer (m²).
+        """
+        v = np.asarray(vertices, dtype=np.float64)
+        if v.ndim != 2 or v.shape[0] < 3:
+            raise SimulationError("a leaf region needs at least 3 vertices")
+        k = v.shape[0] - 2
+        tri = np.stack([np.repeat(v[:1], k, axis=0), v[1:-1], v[2:]], axis=1)  # a fan
+        self._tri.append(tri)
+        self._tri_density.append(np.full(k, float(density_per_m2)))
+        self._tri_rcs.append(np.full(k, float(rcs_m2)))
+
+    def add_polygon_foliage(
+        self, vertices: ArrayLike, *, density_per_m2: float, rcs_m2: float
+    ) -> None:
+        """A convex foliage volume (a tree crown) that attenuates and scatters throughout."""
+        self.add_foliage_volume(vertices)
+        self.add_leaves(vertices, density_per_m2=density_per_m2, rcs_m2=rcs_m2)
 
     # ------------------------------------------------------------------ freezing
     def scatterers(self) -> Scatterers:
@@ -644,10 +719,28 @@ class WorldBuilder:
             outward=np.concatenate([f[2] for f in self._fe]),
         )
 
+    def leaves(self) -> FoliageMedium:
+        """All leaf regions added so far."""
+        if not self._tri:
+            return FoliageMedium(
+                triangles=np.zeros((0, 3, 2)), density=np.zeros(0), rcs=np.zeros(0)
+            )
+        return FoliageMedium(
+            triangles=np.concatenate(self._tri),
+            density=np.concatenate(self._tri_density),
+            rcs=np.concatenate(self._tri_rcs),
+        )
+
     def build(self, *, foliage_loss_db_per_m: float = 3.0, ghosts: bool = True) -> World:
         """Freeze into a :class:`World`, adding static mirror ghosts when ``ghosts``."""
         sc = self.scatterers()
         seg = self.segments()
         if ghosts:
             sc = Scatterers.concat([sc, mirror_ghosts(sc, seg)])
-        return build_world(sc, seg, self.foliage(), foliage_loss_db_per_m=foliage_loss_db_per_m)
+        return build_world(
+            sc,
+            seg,
+            self.foliage(),
+            leaves=self.leaves(),
+            foliage_loss_db_per_m=foliage_loss_db_per_m,
+        )
