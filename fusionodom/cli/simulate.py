@@ -11,7 +11,6 @@ from fusionodom.sim import (
     RouteOptions,
     SensorConfig,
     check_route_name,
-    num_scans,
     write_log,
 )
 
@@ -122,18 +121,20 @@ def _run(args: argparse.Namespace) -> int:
     route = check_route_name(args.route)
     sensor = sensor_from_args(args)
     options = RouteOptions(chase_car=not args.no_chase_car, traffic=args.traffic)
-    total = num_scans(args.duration, sensor) if args.duration > 0 else 0
-    with tqdm(total=total, unit="scan", desc=f"simulate {route}", disable=args.quiet) as bar:
-        summary = write_log(
-            args.out,
-            route=route,
-            duration_s=args.duration,
-            seed=args.seed,
-            sensor=sensor,
-            options=options,
-            force=args.force,
-            progress=lambda done, n: bar.update(done - bar.n),
-        )
+    bar: list[tqdm] = []
+
+    def progress(done: int, total: int) -> None:
+        # The bar starts with the first scan: bad arguments fail before it appears.
+        if not bar:
+            bar.append(tqdm(total=total, unit="scan", desc=f"simulate {route}", disable=args.quiet))
+        bar[0].update(done - bar[0].n)
+
+    try:
+        summary = write_log(args.out, route=route, duration_s=args.duration, seed=args.seed,
+                            sensor=sensor, options=options, force=args.force, progress=progress)
+    finally:
+        if bar:
+            bar[0].close()
     print(
         f"wrote {summary.scans} scans ({summary.duration_s:.2f} s, {summary.distance_m:.0f} m "
         f"driven) of route {summary.route} (seed {summary.seed}) to {summary.path}"

@@ -151,8 +151,8 @@ def _campus_walk(
     """Directions (0 E, 1 S, 2 W, 3 N in +ψ order) of a random walk on the street grid.
 
     Starts at node (1, box // 2) heading east (the first street is fixed) and stays
-    inside ``box × box`` nodes; with ``monotone_east`` it never heads west and turns at
-    the first junction (so it has a turn, and can leave eastwards afterwards).
+    inside ``box × box`` nodes, turning at the first junction; with ``monotone_east``
+    it never heads west (so it can leave eastwards afterwards).
     """
     steps = max(2, int(round(length_m / _CAMPUS_PITCH_M)))
     vec = {0: (1, 0), 1: (0, 1), 2: (-1, 0), 3: (0, -1)}
@@ -172,8 +172,8 @@ def _campus_walk(
         if not options:
             nd = (d + 2) % 4 if not monotone_east else 0
             options = [(nd, 1.0)]
-        if monotone_east and len(dirs) == 1:
-            # On the way through, turn off the entry street at the first junction.
+        if len(dirs) == 1:
+            # Turn off the entry street at the first junction: a campus drive has turns.
             options = [(nd, w) for nd, w in options if nd != 0] or options
         p = np.array([w for _, w in options])
         nd = options[int(rng.choice(len(options), p=p / p.sum()))][0]

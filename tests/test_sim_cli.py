@@ -1,0 +1,65 @@
+"""``fusionodom simulate`` on the command line."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from fusionodom.cli.main import main
+from fusionodom.io import RadarLog
+
+SMALL = ["--azimuths", "64", "--bins", "256", "--bin-size", "0.4"]
+
+
+def test_simulate_writes_a_log_that_info_reads(tmp_path, capsys):
+    out = tmp_path / "log"
+    rc = main(
+        [
+            "simulate",
+            "--route",
+            "tunnel",
+            "--duration",
+            "1.5",
+            "--seed",
+            "4",
+            "--out",
+            str(out),
+            "--quiet",
+            *SMALL,
+        ]
+    )
+    assert rc == 0
+    assert "wrote 6 scans" in capsys.readouterr().out
+    assert main(["info", str(out), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert (info["scans"], info["azimuths"], info["bins"]) == (6, 64, 256)
+    assert info["bin_size_m"] == 0.4 and info["chirp_resolved"] == "even_up"
+
+
+def test_simulate_refuses_to_overwrite_without_force(tmp_path, capsys):
+    out = tmp_path / "log"
+    args = ["simulate", "--route", "wall", "--duration", "1", "--out", str(out), "--quiet", *SMALL]
+    assert main(args) == 0
+    first = RadarLog(out)[0].power.copy()
+    capsys.readouterr()
+    assert main([*args[: -len(SMALL)], "--seed", "9", *SMALL]) == 2
+    assert "already holds a log" in capsys.readouterr().err
+    assert np.array_equal(RadarLog(out)[0].power, first)
+    assert main([*args, "--seed", "9", "--force"]) == 0
+    assert not np.array_equal(RadarLog(out)[0].power, first)
+
+
+def test_bad_arguments_give_clear_errors(tmp_path, capsys):
+    out = str(tmp_path / "x")
+    assert main(["simulate", "--route", "autobahn", "--duration", "2", "--out", out, *SMALL]) == 2
+    err = capsys.readouterr().err
+    assert "unknown route 'autobahn'" in err and "wall, tunnel, campus, mixed" in err
+    assert main(["simulate", "--route", "wall", "--duration", "-2", "--out", out, *SMALL]) == 2
+    assert "duration must be positive" in capsys.readouterr().err
+    assert (
+        main(["simulate", "--route", "wall", "--duration", "2", "--out", out, "--azimuths", "63"])
+        == 2
+    )
+    assert "num_azimuths (--azimuths)" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
