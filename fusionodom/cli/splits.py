@@ -1,0 +1,120 @@
+"""``fusionodom make-splits``: simulated train / validation / test logs."""
+
+from __future__ import annotations
+
+import argparse
+
+from tqdm import tqdm
+
+from fusionodom.cli.simulate import add_sensor_arguments, sensor_from_args
+from fusionodom.sim import num_scans
+from fusionodom.sim.splits import MANIFEST, SplitRecipe, SplitSpec, make_splits, plan_splits
+
+__all__ = ["register"]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``make-splits`` subcommand."""
+    d = SplitRecipe()
+    p = sub.add_parser(
+        "make-splits",
+        help="simulate train/val/test logs from disjoint seeds and route mixes",
+        description=(
+            "Write a simulated data set for the learned estimators: OUT/train, OUT/val and "
+            "OUT/test hold one log per (route, seed), seeds disjoint across splits "
+            "(seed base + 1000/2000/3000 + i), routes cycled from each split's mix "
+            f"(train: {', '.join(d.train.routes)}; val: {', '.join(d.val.routes)}; "
+            f"test: {', '.join(d.test.routes)}), and OUT/{MANIFEST} lists them."
+        ),
+    )
+    p.add_argument("--out", required=True, metavar="DIR", help="root directory of the data set")
+    p.add_argument(
+        "--train-minutes",
+        type=float,
+        default=d.train.minutes,
+        metavar="MIN",
+        help=f"driving time of the training split (default {d.train.minutes:g})",
+    )
+    p.add_argument(
+        "--val-minutes",
+        type=float,
+        default=d.val.minutes,
+        metavar="MIN",
+        help=f"driving time of the validation split (default {d.val.minutes:g})",
+    )
+    p.add_argument(
+        "--test-minutes",
+        type=float,
+        default=d.test.minutes,
+        metavar="MIN",
+        help=f"driving time of the test split (default {d.test.minutes:g})",
+    )
+    p.add_argument(
+        "--log-seconds",
+        type=float,
+        default=None,
+        metavar="S",
+        help="length of each log in seconds (default 75 for train/val, 90 for test)",
+    )
+    p.add_argument(
+        "--seed-base",
+        type=int,
+        default=0,
+        metavar="N",
+        help="added to every seed, to make another disjoint data set (default 0)",
+    )
+    p.add_argument("--force", action="store_true", help="replace logs that already exist")
+    p.add_argument("--resume", action="store_true", help="keep logs that are already complete")
+    p.add_argument("--dry-run", action="store_true", help="print the plan, write nothing")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_sensor_arguments(p)
+    p.set_defaults(func=_run)
+
+
+def _recipe(args: argparse.Namespace) -> SplitRecipe:
+    d = SplitRecipe()
+
+    def spec(base: SplitSpec, minutes: float) -> SplitSpec:
+        secs = base.log_seconds if args.log_seconds is None else args.log_seconds
+        return SplitSpec(name=base.name, routes=base.routes, minutes=minutes, log_seconds=secs)
+
+    return SplitRecipe(
+        train=spec(d.train, args.train_minutes),
+        val=spec(d.val, args.val_minutes),
+        test=spec(d.test, args.test_minutes),
+        seed_base=args.seed_base,
+    )
+
+
+def _run(args: argparse.Namespace) -> int:
+    recipe = _recipe(args)
+    sensor = sensor_from_args(args)
+    plan = plan_splits(recipe)
+    total = sum(num_scans(p.duration_s, sensor) for p in plan)
+    if args.dry_run:
+        for p in plan:
+            print(f"{p.path:28s} route {p.route:7s} seed {p.seed:5d} {p.duration_s:7.1f} s")
+        print(f"{len(plan)} logs, {total} scans of {sensor.num_azimuths} x {sensor.num_bins}")
+        return 0
+    done_before = {}
+    with tqdm(total=total, unit="scan", desc="make-splits", disable=args.quiet) as bar:
+
+        def progress(item, done: int, _n: int) -> None:
+            bar.update(done - done_before.get(item.path, 0))
+            done_before[item.path] = done
+            bar.set_postfix_str(item.path, refresh=False)
+
+        entries = make_splits(
+            args.out,
+            recipe=recipe,
+            sensor=sensor,
+            force=args.force,
+            resume=args.resume,
+            progress=progress,
+        )
+    by_split = {s.name: sum(1 for e in entries if e["split"] == s.name) for s in recipe.splits}
+    print(
+        f"wrote {len(entries)} logs ({', '.join(f'{k} {v}' for k, v in by_split.items())}) "
+        f"under {args.out}; manifest {args.out}/{MANIFEST}"
+    )
+    return 0
