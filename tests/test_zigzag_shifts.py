@@ -95,3 +95,18 @@ def test_second_peak_is_a_rival_alignment_not_the_main_lobe_shoulder():
     one = pulses(n, [200.0], width=1.5)
     _, peak, second = pair_shifts(one[None], two[None], max_lag=30)
     assert second[0] > 0.95 * peak[0]
+
+
+def test_soft_threshold_subtracts_the_threshold():
+    rng = np.random.default_rng(4)
+    x = (rng.standard_normal((4, 2000)) * 0.05 + 0.3 + pulses(2000, [400, 1200]) * 0.8)[:, :]
+    hard = denoise_profiles(x, z_q=1.0)
+    soft = denoise_profiles(x, z_q=1.0, soft=True)
+    on = hard > 0
+    assert np.all(soft[~on] == 0) and np.all(soft[on] >= 0)
+    # Where kept, the soft value is the hard value minus the row's (constant) threshold.
+    thr = (hard - soft)[on]
+    rows = np.nonzero(on)[0]
+    for r in range(4):
+        t = thr[rows == r]
+        assert np.ptp(t) < 1e-5 and t[0] > 0

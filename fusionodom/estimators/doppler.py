@@ -54,7 +54,8 @@ class DopplerConfig:
 
     Attributes:
         min_range_m, max_range_m: range window of the profiles (m).
-        sigma_bins, z_q: Cen-2018 denoising parameters.
+        sigma_bins, z_q, soft_threshold: Cen-2018 denoising parameters (soft 1 σ
+            threshold by default; Lisus et al. use a hard 2.5 σ).
         max_speed_m_s: |u| limit (m/s).
         min_peak, max_ambiguity: correlation peak acceptance.
         ransac_iterations, ransac_threshold_m_s, cauchy_scale_m_s, irls_iterations,
@@ -69,7 +70,8 @@ class DopplerConfig:
     min_range_m: float = 4.0
     max_range_m: float = 200.0
     sigma_bins: float = 15.0
-    z_q: float = 2.5
+    z_q: float = 1.0
+    soft_threshold: bool = True
     max_speed_m_s: float = 30.0
     min_peak: float = 0.3
     max_ambiguity: float = 0.9
@@ -106,6 +108,7 @@ class DopplerConfig:
             max_range_m=self.max_range_m,
             sigma_bins=self.sigma_bins,
             z_q=self.z_q,
+            soft_threshold=self.soft_threshold,
             max_speed_m_s=self.max_speed_m_s,
             min_peak=self.min_peak,
             max_ambiguity=self.max_ambiguity,

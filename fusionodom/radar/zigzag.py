@@ -60,7 +60,7 @@ def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
 
 
 def denoise_profiles_tensor(
-    x: torch.Tensor, sigma_bins: float = 15.0, z_q: float = 2.5
+    x: torch.Tensor, sigma_bins: float = 15.0, z_q: float = 2.5, soft: bool = False
 ) -> torch.Tensor:
     """Cen-2018-style denoising of ``(A, B)`` float rows (torch; see :func:`denoise_profiles`)."""
     hp = x - _floor(x, sigma_bins)
@@ -68,23 +68,28 @@ def denoise_profiles_tensor(
     # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
     sigma = hp.clamp(max=0.0).square().mean(-1, keepdim=True).mul(2.0).sqrt()
     thr = z_q * sigma.clamp_min(1e-6)
+    if soft:
+        return (hp - thr).clamp_min_(0.0)
     return hp.masked_fill_(hp <= thr, 0.0)
 
 
 def denoise_profiles(
-    power: NDArray[np.floating], sigma_bins: float = 15.0, z_q: float = 2.5
+    power: NDArray[np.floating], sigma_bins: float = 15.0, z_q: float = 2.5, soft: bool = False
 ) -> NDArray[np.float32]:
     """Cen-2018-style denoising of polar rows.
 
     Removes each row's slowly varying floor (a Gaussian-smoothed copy, ``sigma_bins``),
     then keeps only what stands more than ``z_q`` noise standard deviations above it
     (σ estimated from the values below the floor), so cross-correlation sees the
-    reflectors rather than the noise floor.
+    reflectors rather than the noise floor. With ``soft`` the threshold is subtracted
+    (``max(q − z_q σ, 0)``, a soft threshold) instead of cutting at it: the profile
+    stays continuous, which matters for speckled returns whose peaks straddle the
+    threshold.
     """
     x = torch.from_numpy(np.ascontiguousarray(power, dtype=np.float32))
     squeeze = x.ndim == 1
     out = denoise_profiles_tensor(
-        x[None] if squeeze else x.reshape(-1, x.shape[-1]), sigma_bins, z_q
+        x[None] if squeeze else x.reshape(-1, x.shape[-1]), sigma_bins, z_q, soft
     )
     out = out[0] if squeeze else out.reshape(x.shape)
     return out.numpy()

@@ -18,8 +18,12 @@ ambiguous one (a second peak almost as high), no energy, or ``|u|`` beyond the l
 are rejected.
 
 Using every neighbouring pair (not only disjoint ones) matters: an extended surface seen
-at a slant changes range from one azimuth to the next, which adds a geometric shift of
-alternating sign to consecutive pairs, so it cancels in the fit.
+at a slant changes range from one azimuth to the next, ``g_i = r(α_{i+1}) − r(α_i)``,
+which adds ``∓g/(2β)`` to the two pairs that share a row (the up row is first in one,
+second in the other), so the term cancels in the fit. (Averaging the two pairs into one
+measurement before the fit cancels it too, but lets a bad pair contaminate two
+measurements at half strength, where the robust fit no longer rejects it; on simulated
+logs it doubled the error, so it is not done.)
 """
 
 from __future__ import annotations
@@ -43,7 +47,10 @@ class RadialSettings:
 
     Attributes:
         min_range_m, max_range_m: range window of the profiles (m).
-        sigma_bins, z_q: Cen-2018 denoising (floor σ in bins, threshold in noise σ).
+        sigma_bins, z_q, soft_threshold: Cen-2018 denoising (floor σ in bins, threshold
+            in noise σ, soft or hard threshold). The defaults (soft, 1 σ) keep more of
+            speckled returns than Lisus et al.'s hard 2.5 σ: on simulated RDD-like logs
+            and the real Boreas scan this lowered the velocity error (docs/estimators.md).
         max_speed_m_s: largest |u| searched and kept (m/s).
         min_peak: smallest normalised correlation peak accepted.
         max_ambiguity: largest ratio second peak / peak accepted.
@@ -52,7 +59,8 @@ class RadialSettings:
     min_range_m: float = 4.0
     max_range_m: float = 200.0
     sigma_bins: float = 15.0
-    z_q: float = 2.5
+    z_q: float = 1.0
+    soft_threshold: bool = True
     max_speed_m_s: float = 30.0
     min_peak: float = 0.3
     max_ambiguity: float = 0.9
@@ -140,7 +148,7 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     first = np.minimum(up, down)
     r0, r1 = int(first.min()), int(first.max()) + 2
     x = torch.from_numpy(np.ascontiguousarray(scan.power[r0:r1, lo:hi])).to(torch.float32)
-    prof = denoise_profiles_tensor(x, settings.sigma_bins, settings.z_q)
+    prof = denoise_profiles_tensor(x, settings.sigma_bins, settings.z_q, settings.soft_threshold)
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
     shift = np.where(first == up, shift, -shift)
     u = -shift * scan.bin_size_m / gain
