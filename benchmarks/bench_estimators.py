@@ -178,7 +178,11 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=12)
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--only", choices=("correlative", "doppler"), default=None)
+    ap.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     args = ap.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
+    print(f"torch threads: {torch.get_num_threads()}")
     if args.only in (None, "correlative"):
         bench_correlative(args.pairs, args.repeats)
     if args.only in (None, "doppler"):

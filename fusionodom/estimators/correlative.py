@@ -76,7 +76,9 @@ class CorrelativeConfig:
         mode: input mode, one of :data:`CORRELATIVE_MODES`.
         cart_pixels: Cartesian image size (pixels, square).
         max_range_m: usable range (m); with ``cart_resolution_m`` unset, the resolution
-            is chosen so that this range fits the image: ``2·max_range_m / cart_pixels``.
+            is chosen so that this range fits the image: ``2·max_range_m / cart_pixels``
+            (64 m: 0.5 m/px at 256 px; on simulated RDD-like logs this range matched
+            better than 32 m at 0.25 m/px, which sees less structure).
         cart_resolution_m: Cartesian resolution (m/pixel); overrides ``max_range_m``.
         antialias_range: average range bins over one Cartesian pixel before the
             polar → Cartesian conversion (a 4 cm bin is much finer than a pixel; without
@@ -97,7 +99,7 @@ class CorrelativeConfig:
 
     mode: str = "full-scan"
     cart_pixels: int = 256
-    max_range_m: float = 32.0
+    max_range_m: float = 64.0
     cart_resolution_m: float | None = None
     antialias_range: bool = True
     max_translation_m: float = 8.0
