@@ -392,10 +392,11 @@ def test_receiver_saturates_instead_of_wrapping():
     b.add_points(np.array([[3.0, 0.0]]), 1e7)  # absurdly strong, 3 m ahead
     scan = first_scan(b, straight_ego(0.0))
     row = scan.power[0].astype(int)
-    k = int(np.argmax(row))
-    assert row[k] >= 250  # saturated near full scale …
-    assert abs(k - to_bin(3.0)) < 2  # … at the right place, not wrapped to a low value
-    assert np.all(row[k - 2 : k + 3] >= 240)
+    k = int(round(to_bin(3.0)))
+    # Near full scale across the main lobe (soft limiting), not a value that wrapped
+    # round to something small; even its −31 dB sidelobes are limited.
+    assert np.all(row[k - 3 : k + 4] >= 250) and row.max() <= 255
+    assert np.sum(row >= 250) > 7
 
 
 # --------------------------------------------------------------------- multipath

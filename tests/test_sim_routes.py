@@ -68,6 +68,18 @@ def test_same_seed_gives_a_bit_identical_log_and_another_seed_does_not(tmp_path)
         assert np.array_equal(p, log[i].power)
 
 
+def test_starting_at_a_later_scan_gives_the_same_scans():
+    from fusionodom.sim import build_route, simulate
+
+    scene = build_route("campus", duration_s=2.0, seed=5)
+    full = list(simulate(scene, sensor=TINY, seed=5))
+    tail = list(simulate(scene, sensor=TINY, seed=5, first_scan=5))
+    assert len(tail) == 3
+    for a, b in zip(full[5:], tail, strict=True):
+        assert np.array_equal(a.scan.power, b.scan.power)
+        np.testing.assert_allclose(a.truth.relative, b.truth.relative, atol=1e-12)
+
+
 def test_in_memory_generation_touches_no_disk(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     items = list(simulate_route("wall", duration_s=1.0, seed=0, sensor=TINY))

@@ -130,8 +130,16 @@ def _run(args: argparse.Namespace) -> int:
         bar[0].update(done - bar[0].n)
 
     try:
-        summary = write_log(args.out, route=route, duration_s=args.duration, seed=args.seed,
-                            sensor=sensor, options=options, force=args.force, progress=progress)
+        summary = write_log(
+            args.out,
+            route=route,
+            duration_s=args.duration,
+            seed=args.seed,
+            sensor=sensor,
+            options=options,
+            force=args.force,
+            progress=progress,
+        )
     finally:
         if bar:
             bar[0].close()

@@ -42,6 +42,7 @@ class OcclusionBuffer:
         ev_slope_cum: ``(E + 1,)`` prefix sums of the event slopes (±1).
         ev_moment_cum: ``(E + 1,)`` prefix sums of ``slope · t``.
         ev_cell_start: ``(C,)`` index of each cell's first event in ``ev_key``.
+        ev_cell_end: ``(C,)`` one past each cell's last event.
         loss_db_per_m: one-way foliage loss (dB/m).
     """
 
@@ -53,6 +54,7 @@ class OcclusionBuffer:
     ev_slope_cum: NDArray[np.float64]
     ev_moment_cum: NDArray[np.float64]
     ev_cell_start: NDArray[np.intp]
+    ev_cell_end: NDArray[np.intp]
     loss_db_per_m: float
 
     def cell_of(self, alpha: NDArray[np.floating]) -> NDArray[np.intp]:
@@ -87,10 +89,15 @@ class OcclusionBuffer:
 
     def foliage_loss(self, cell: NDArray[np.intp], r: NDArray[np.floating]) -> NDArray[np.float32]:
         """Two-way power transmission through foliage in front of range ``r``."""
+        out = np.ones(np.shape(r), np.float32)
         if self.ev_key.size == 0 or self.loss_db_per_m <= 0:
-            return np.ones(np.shape(r), np.float32)
-        d = self.foliage_depth(cell, r)
-        return np.exp(d * (-0.2 * np.log(10.0) * self.loss_db_per_m)).astype(np.float32)
+            return out
+        # Only cells whose ray meets foliage at all need the event look-up.
+        has = self.ev_cell_end[cell] > self.ev_cell_start[cell]
+        if np.any(has):
+            d = self.foliage_depth(cell[has], np.asarray(r)[has])
+            out[has] = np.exp(d * (-0.2 * np.log(10.0) * self.loss_db_per_m))
+        return out
 
 
 def candidate_cells(
@@ -232,5 +239,6 @@ def build_occlusion(
         ev_slope_cum=slope_cum,
         ev_moment_cum=moment_cum,
         ev_cell_start=np.searchsorted(key, np.arange(cells) * _KEY_SCALE),
+        ev_cell_end=np.searchsorted(key, (np.arange(cells) + 1) * _KEY_SCALE),
         loss_db_per_m=float(loss_db_per_m),
     )

@@ -7,9 +7,10 @@ For each scan the renderer
 2. finds, for every scatterer, the row whose beam sweeps across it, solving
    ``a_j = bearing_j(p)`` by fixed-point iteration with the sensor pose of row ``j``
    (the sensor moves during the sweep);
-3. forms (scatterer, row) pairs for the rows within ``beam_rows`` of it (``sidelobe_rows``
-   for strong ones) and evaluates, with the exact sensor pose, sensor velocity and
-   agent pose at that row's own timestamp:
+3. forms (scatterer, row) pairs for every row whose antenna gain towards it (main
+   lobe, sidelobes, floor) keeps its return at −30 dB of the noise or more (at most
+   ``beam_rows`` either side) and evaluates, with the exact sensor pose, sensor
+   velocity and agent pose at that row's own timestamp:
 
    * range ``r = |p − o_j|``, bearing, and angle off the row's azimuth ``Δθ``;
    * closing speed ``u = (v_sensor − v_target) · e`` (``e``: unit line of sight);
@@ -39,7 +40,7 @@ from fusionodom.sim.occlusion import OcclusionBuffer, build_occlusion
 from fusionodom.sim.sensor import SensorModel
 from fusionodom.sim.world import Scatterers, Scene
 
-__all__ = ["ScanGeometry", "ScanRenderer", "render_scan", "scan_geometry"]
+__all__ = ["ScanGeometry", "ScanRenderer", "receiver_back_end", "render_scan", "scan_geometry"]
 
 _TWO_PI = 2.0 * np.pi
 #: Specular lobe width (rad, standard deviation): a facet a few wavelengths wide.
@@ -110,10 +111,7 @@ def _gather(
     travel = float(np.hypot(*(geo.poses[-1, :2] - geo.poses[0, :2])))
     reach = cfg.max_range_m + 0.5 * travel + 2.0
     world = scene.world
-    idx = world.query(mid, reach)
-    pts = world.scatterers.xy[idx]
-    near = np.hypot(pts[:, 0] - mid[0], pts[:, 1] - mid[1]) <= reach
-    idx = idx[near]
+    idx = _static_candidates(world, model, mid, reach, 0.5 * travel)
     leaves = (
         world.leaves.sample(world.leaves_near(mid, reach), rng)
         if world.leaves is not None
@@ -206,6 +204,32 @@ def _gather(
     return cand, pose_tab, vel_tab, occ
 
 
+def _static_candidates(
+    world, model: SensorModel, mid: NDArray[np.float64], reach: float, half_travel: float
+) -> NDArray[np.intp]:
+    """Static scatterers within reach that could possibly show in this scan.
+
+    Two exact, cheap bounds drop the rest before anything else is computed: a
+    one-sided surface whose back faces the sensor's whole path over the scan (more
+    than ``half_travel`` + 1 m behind its plane as seen from the mid-scan pose), and
+    a scatterer whose best case — on boresight, at normal incidence with its specular
+    lobe, unoccluded, at its smallest possible range — is 30 dB below the noise.
+    """
+    idx = world.query(mid, reach)
+    sc = world.scatterers
+    xy = sc.xy[idx]
+    dx = xy[:, 0] - mid[0]
+    dy = xy[:, 1] - mid[1]
+    r = np.hypot(dx, dy)
+    nrm = sc.normal[idx]
+    behind = (nrm[:, 0] * dx + nrm[:, 1] * dy) > half_travel + 1.0  # normal points away
+    behind &= ~sc.two_sided[idx]
+    r_min = np.maximum(r - half_travel, 0.5)
+    best = model.radar_constant * sc.rcs[idx] * (1.0 + sc.specular[idx]) * model.range_gain(r_min)
+    keep = (r <= reach) & ~behind & (best > 1e-3)
+    return idx[keep]
+
+
 def _assign_rows(
     xy: NDArray[np.float64], model: SensorModel, geo: ScanGeometry
 ) -> NDArray[np.intp]:
@@ -215,17 +239,28 @@ def _assign_rows(
     j = np.full(xy.shape[0], a // 2, np.intp)
     a0 = model.azimuths[0]
     inv = 1.0 / model.row_step
+    sel = np.arange(xy.shape[0])
     for it in range(3):
-        p = mid if it == 0 else geo.poses[j].T
-        dx = (xy[:, 0] - p[0]).astype(np.float32)
-        dy = (xy[:, 1] - p[1]).astype(np.float32)
+        p = mid if it == 0 else geo.poses[j[sel]].T
+        dx = (xy[sel, 0] - p[0]).astype(np.float32)
+        dy = (xy[sel, 1] - p[1]).astype(np.float32)
         alpha = np.arctan2(dy, dx) - np.asarray(p[2] + a0, dtype=np.float32)
-        j = np.rint(np.mod(alpha, np.float32(_TWO_PI)) * np.float32(inv)).astype(np.intp) % a
+        j[sel] = np.rint(np.mod(alpha, np.float32(_TWO_PI)) * np.float32(inv)).astype(np.intp) % a
+        if it == 1:
+            # The iteration contracts by (v / r) / (2π f_rot): after two steps only
+            # points within 40 m can still be a row off.
+            sel = sel[dx * dx + dy * dy < np.float32(1600.0)]
     return j
 
 
 class ScanRenderer:
-    """Renders the scans of one scene, reusing its large work buffers between scans.
+    """Renders the scans of one scene in two stages.
+
+    :meth:`field` (the front end: geometry, visibility, Doppler, deposits, noise)
+    produces the complex bin field of a scan; :func:`receiver_back_end` turns it into
+    uint8 rows (range FFT, window, magnitude, log scale). :meth:`render` does both;
+    :func:`fusionodom.sim.write_log` runs the back end on its writer thread so both CPU
+    cores work. The result is the same either way.
 
     Args:
         scene: what is there.
@@ -235,8 +270,6 @@ class ScanRenderer:
     def __init__(self, scene: Scene, model: SensorModel) -> None:
         self.scene = scene
         self.model = model
-        cfg = model.config
-        self._field = np.zeros((cfg.num_azimuths, model.nfft), np.complex64)
 
     def render(self, geo: ScanGeometry, rng: np.random.Generator) -> NDArray[np.uint8]:
         """Render one scan as ``(A, B)`` uint8 polar rows.
@@ -245,25 +278,35 @@ class ScanRenderer:
             geo: timing and ego motion of this scan (:func:`scan_geometry`).
             rng: this scan's random generator (leaves, receiver noise).
         """
+        return receiver_back_end(self.field(geo, rng), self.model)
+
+    def field(
+        self, geo: ScanGeometry, rng: np.random.Generator, out: NDArray[np.complex64] | None = None
+    ) -> NDArray[np.complex64]:
+        """The ``(A, nfft)`` complex bin field of one scan, before the range window.
+
+        Args:
+            geo: timing and ego motion of this scan (:func:`scan_geometry`).
+            rng: this scan's random generator (leaves, receiver noise).
+            out: a buffer to fill (reused between scans to avoid page faults).
+        """
         scene, model = self.scene, self.model
         cfg = model.config
-        a, nb = cfg.num_azimuths, cfg.num_bins
+        a = cfg.num_azimuths
         cand, pose_tab, vel_tab, occ = _gather(scene, model, geo, rng)
         sc = cand.sc
         n = len(sc)
 
-        out: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]] = []
+        deposits: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]] = []
         if n:
             j0 = _assign_rows(cand.approx_xy, model, geo)
-            keep, p0, strong, ghost = _scatterer_power(
-                sc, cand.owner, j0, model, geo, pose_tab, occ
-            )
+            keep, p0, ghost = _scatterer_power(sc, cand.owner, j0, model, geo, pose_tab, occ)
             ii = np.flatnonzero(keep)
+            # Each scatterer in as many rows as its power keeps it visible (exact bound).
+            width = model.rows_needed(p0[ii])
             groups = []
-            for mask, w in ((~strong[ii], cfg.beam_rows), (strong[ii], cfg.sidelobe_rows)):
-                sel = ii[mask]
-                if sel.size == 0:
-                    continue
+            for w in np.unique(width):
+                sel = ii[width == w]
                 offs = np.arange(-w, w + 1)
                 groups.append(
                     (np.repeat(sel, offs.size), (j0[sel][:, None] + offs[None, :]).ravel() % a)
@@ -271,24 +314,33 @@ class ScanRenderer:
             if groups:
                 pi = np.concatenate([g[0] for g in groups])
                 pj = np.concatenate([g[1] for g in groups])
-                _pairs(sc, cand.owner, pi, pj, p0, ghost, model, geo, pose_tab, vel_tab, out)
+                _pairs(sc, cand.owner, pi, pj, p0, ghost, model, geo, pose_tab, vel_tab, deposits)
 
         # Noise and clutter first (they overwrite the buffer), then leakage and returns.
-        field = self._field
+        field = out if out is not None else np.empty((a, model.nfft), np.complex64)
         _add_receiver(field, scene, model, geo, rng)
-        if out:
+        if deposits:
             # Interleaved (re, im) float32 view of the complex field: one add.at.
             flat = field.view(np.float32).reshape(-1)
-            idx = np.concatenate([o[0] for o in out]) * np.int32(2)
+            idx = np.concatenate([o[0] for o in deposits]) * np.int32(2)
             np.add.at(
                 flat,
                 np.concatenate([idx, idx + 1]),
-                np.concatenate([o[1] for o in out] + [o[2] for o in out]),
+                np.concatenate([o[1] for o in deposits] + [o[2] for o in deposits]),
             )
-        spec = sfft.fft(field, axis=1)
-        spec *= model.range_window[None, :]
-        z = sfft.ifft(spec, axis=1, overwrite_x=True)
-        return model.to_counts(np.abs(z[:, :nb]))
+        return field
+
+
+def receiver_back_end(field: NDArray[np.complex64], model: SensorModel) -> NDArray[np.uint8]:
+    """Range spectrum of a bin field → uint8 rows: FFT, window, inverse FFT, ``|·|``, log.
+
+    Convolving each row with the range impulse response ``h`` (the window's transform)
+    as ``IFFT(FFT(field) · W)``; then :meth:`SensorModel.to_counts`. Overwrites ``field``.
+    """
+    spec = sfft.fft(field, axis=1, overwrite_x=True)
+    spec *= model.range_window[None, :]
+    z = sfft.ifft(spec, axis=1, overwrite_x=True)
+    return model.to_counts(np.abs(z[:, : model.config.num_bins]))
 
 
 def render_scan(
@@ -353,10 +405,9 @@ def _scatterer_power(
     ``exp(−θ² / 2σ_s²)`` to second order in the small angles where it matters.
 
     Returns:
-        ``(keep, power, strong, ghost)``: whether the scatterer can show above the noise
-        at all (visible and ≥ −30 dB), its boresight power (noise units), whether it is
-        strong enough to draw its antenna sidelobes, and whether it also returns a
-        double-bounce ghost via the ego vehicle (a flat metal face within 6° of square
+        ``(keep, power, ghost)``: whether the scatterer can show above the noise at all
+        (visible and ≥ −30 dB), its boresight power (noise units), and whether it also
+        returns a double-bounce ghost via the ego vehicle (a flat metal face within 6° of square
         to the line of sight and within ``ghost_2r_max_range_m``).
     """
     cfg = model.config
@@ -390,10 +441,9 @@ def _scatterer_power(
     gain_r = model.range_gain(r).astype(np.float32)
     power = (np.float32(model.radar_constant) * sc.rcs) * f_inc * gain_r * trans
     keep = vis & (power > 1e-3) & (r <= cfg.max_range_m + 1.0)
-    strong = power >= 10 ** (cfg.sidelobe_min_snr_db / 10.0)
     # A double bounce via the ego car needs the face square to the line of sight.
     ghost = sc.ghost_2r & (cos_inc >= _GHOST_2R_COS) & (r <= cfg.ghost_2r_max_range_m)
-    return keep, power.astype(np.float32), strong, ghost
+    return keep, power.astype(np.float32), ghost
 
 
 def _pairs(

@@ -38,7 +38,6 @@ from dataclasses import dataclass
 from functools import cached_property
 
 import numpy as np
-import scipy.fft as sfft
 from numpy.typing import NDArray
 
 from fusionodom.errors import ConfigError
@@ -83,11 +82,9 @@ class SensorConfig:
         counts_per_db: uint8 counts per dB.
 
     Rendering:
-        beam_rows: each scatterer is rendered in the rows within this many row
-            spacings of its azimuth (the main lobe and first sidelobes).
-        sidelobe_rows: … and strong scatterers (``sidelobe_min_snr_db`` or more on
-            boresight) within this many, to show the antenna's sidelobes.
-        sidelobe_min_snr_db: boresight SNR above which sidelobes are rendered (dB).
+        beam_rows: a scatterer is rendered in at most this many rows either side of
+            its azimuth; within that, in every row where the antenna pattern (main
+            lobe, sidelobes, floor) leaves its return at −30 dB of the noise or more.
         occlusion_cells: azimuth cells of the occlusion buffer per revolution.
         occlusion_margin_m: a scatterer counts as visible this far behind the first
             surface in its cell (half-width of that surface's range extent in a cell).
@@ -115,9 +112,7 @@ class SensorConfig:
     ghost_2r_max_range_m: float = 40.0
     noise_offset_counts: float = 23.0
     counts_per_db: float = 2.0
-    beam_rows: int = 3
-    sidelobe_rows: int = 24
-    sidelobe_min_snr_db: float = 50.0
+    beam_rows: int = 24
     occlusion_cells: int = 2048
     occlusion_margin_m: float = 0.3
 
@@ -170,12 +165,8 @@ class SensorConfig:
             )
         if 1e6 / (self.rotation_hz * self.num_azimuths) < 1.0:
             raise ConfigError("rotation_hz × num_azimuths exceeds 10⁶ azimuths per second")
-        for name in ("beam_rows", "sidelobe_rows"):
-            v = getattr(self, name)
-            if not isinstance(v, int) or v < 1:
-                raise ConfigError(f"{name} must be an integer >= 1, got {v!r}")
-        if self.sidelobe_rows < self.beam_rows:
-            raise ConfigError("sidelobe_rows must be >= beam_rows")
+        if not isinstance(self.beam_rows, int) or self.beam_rows < 1:
+            raise ConfigError(f"beam_rows must be an integer >= 1, got {self.beam_rows!r}")
 
     # ----------------------------------------------------------------- derived
     @property
@@ -235,6 +226,21 @@ class SensorConfig:
         return "byte10" if self.byte10 == "chirp" else self.chirp
 
 
+def _fft_length(n: int) -> int:
+    """The smallest of 2^k, 3·2^k, 5·2^k, 15·2^k that is at least ``n``.
+
+    pocketfft is markedly faster on these than on lengths with factors 7 or 11 that
+    ``scipy.fft.next_fast_len`` may return (3840 vs 3773 points: ~1.7× faster).
+    """
+    best = None
+    for m in (1, 3, 5, 15):
+        k = max(0, int(np.ceil(np.log2(n / m))))
+        while m * 2**k < n:
+            k += 1
+        best = m * 2**k if best is None else min(best, m * 2**k)
+    return int(best)
+
+
 def _aperture_field(x: NDArray[np.float64]) -> NDArray[np.float64]:
     """Field pattern ``cos(πx) / (1 − 4x²)`` of a cosine-tapered aperture (1 at x = 0)."""
     den = 1.0 - 4.0 * x * x
@@ -256,7 +262,7 @@ class SensorModel:
         self.row_offsets_us = config.row_offsets_us()
         self.chirp = config.chirp_signs()
         self.row_step = 2.0 * np.pi / config.num_azimuths
-        self.nfft = sfft.next_fast_len(config.num_bins + 160)
+        self.nfft = _fft_length(config.num_bins + 128)
 
     # ------------------------------------------------------------------ antenna
     @cached_property
@@ -267,7 +273,7 @@ class SensorModel:
         xs = np.linspace(0.0, 1.0, 200001)
         x_half = float(xs[np.argmin(np.abs(_aperture_field(xs) ** 2 - 0.5))])
         d_over_lambda = x_half / np.sin(np.radians(c.beam_fwhm_deg) / 2.0)
-        half = (c.sidelobe_rows + 1.5) * self.row_step
+        half = (c.beam_rows + 1.5) * self.row_step
         step = min(self.row_step, np.radians(c.beam_fwhm_deg)) / 64.0
         grid = np.arange(-half, half + step / 2, step)
         floor = 10.0 ** (c.sidelobe_floor_db / 10.0)
@@ -277,6 +283,28 @@ class SensorModel:
         one_way = np.maximum(_aperture_field(d_over_lambda * np.sin(ang)) ** 2, floor)
         two_way = np.mean(one_way * one_way, axis=1)
         return float(-half), float(1.0 / step), (two_way / two_way.max()).astype(np.float32)
+
+    @cached_property
+    def _beam_envelope(self) -> NDArray[np.float64]:
+        """``E[k]``: the largest two-way gain ``k − ½`` or more row spacings off axis.
+
+        ``E[0] = 1``; non-increasing in ``k`` (``k = 0 … beam_rows + 1``).
+        """
+        lo, inv, table = self._beam
+        ang = np.abs(lo + np.arange(table.size) / inv)
+        k = np.arange(self.config.beam_rows + 2)
+        edge = np.maximum(k - 0.5, 0.0) * self.row_step
+        return np.array([float(table[ang >= e - 1e-12].max()) for e in edge])
+
+    def rows_needed(self, power: NDArray[np.floating], threshold: float = 1e-3) -> NDArray[np.intp]:
+        """How many rows either side a scatterer of boresight ``power`` shows in.
+
+        The largest ``k ≤ beam_rows`` with ``power · E[k] ≥ threshold`` (0: only its own
+        row): beyond that the antenna pattern puts it below −30 dB of the noise.
+        """
+        env = self._beam_envelope[1 : self.config.beam_rows + 1]  # k = 1 … beam_rows
+        # env is non-increasing: count the k whose envelope keeps the return visible.
+        return np.searchsorted(-env, -threshold / np.asarray(power, dtype=np.float64), side="right")
 
     def beam_gain(self, dtheta: NDArray[np.floating]) -> NDArray[np.float32]:
         """Two-way antenna gain (linear) at angle ``dtheta`` (rad) from a row's azimuth."""
@@ -340,13 +368,20 @@ class SensorModel:
             10 ** (self.config.snr_db_1m2_at_100m / 10.0) / self.range_gain(np.array([100.0]))[0]
         )
 
-    def range_gain(self, r: NDArray[np.floating]) -> NDArray[np.float64]:
-        """``r⁻⁴ H(r) 10^(−α r / 10)``: everything in the radar equation that depends on range."""
+    def range_gain(self, r: NDArray[np.floating]) -> NDArray[np.floating]:
+        """``r⁻⁴ H(r) 10^(−α r / 10)``: everything in the radar equation that depends on range.
+
+        With ``H(r) = x² / (1 + x²)``, ``x = r / r_c``: ``r⁻⁴ H = 1 / (r² (r² + r_c²))``.
+        Computed in the input's precision (float32 stays float32).
+        """
         c = self.config
-        r = np.maximum(np.asarray(r, dtype=np.float64), 0.05)
-        x2 = (r / c.stc_corner_m) ** 2
-        atm = 10.0 ** (-c.atmos_loss_db_per_km * r / 1e4)
-        return x2 / (1.0 + x2) * atm / r**4
+        r = np.asarray(r)
+        if r.dtype != np.float32:
+            r = r.astype(np.float64)
+        r = np.maximum(r, r.dtype.type(0.05))
+        r2 = r * r
+        atm = np.exp(r * r.dtype.type(-c.atmos_loss_db_per_km * np.log(10.0) / 1e4))
+        return atm / (r2 * (r2 + r.dtype.type(c.stc_corner_m**2)))
 
     def to_counts(self, amplitude: NDArray[np.float32]) -> NDArray[np.uint8]:
         """Received amplitude ``|z|`` (√ noise units) → uint8 log scale, with soft saturation.
@@ -361,8 +396,8 @@ class SensorModel:
         q += np.float32(c.noise_offset_counts)
         # Saturation matters only within a few dB of P_sat: fix those few bins up.
         knee = c.noise_offset_counts + c.counts_per_db * (c.saturation_db - 12.0)
-        hot = q > knee
-        if np.any(hot):
+        if q.max() > knee:
+            hot = q > knee
             p_db = (q[hot] - c.noise_offset_counts) / c.counts_per_db
             q[hot] -= np.float32(c.counts_per_db * 5.0) * np.log10(
                 1.0 + 10.0 ** ((2.0 * (p_db - c.saturation_db)) / 10.0)

@@ -32,7 +32,7 @@ from fusionodom.core import RadarScan
 from fusionodom.errors import SimulationError
 from fusionodom.geometry import between
 from fusionodom.io import LogWriter, RadarConfig
-from fusionodom.sim.render import ScanRenderer, scan_geometry
+from fusionodom.sim.render import ScanRenderer, receiver_back_end, scan_geometry
 from fusionodom.sim.routes import RouteOptions, build_route, check_route_name
 from fusionodom.sim.sensor import SensorConfig, SensorModel
 from fusionodom.sim.world import Scene
@@ -149,6 +149,7 @@ def simulate(
     seed: int = 0,
     start_time_us: int = DEFAULT_START_US,
     duration_s: float | None = None,
+    first_scan: int = 0,
 ) -> Iterator[SimulatedScan]:
     """Yield the scans of ``scene`` with their ground truth, without touching disk.
 
@@ -160,6 +161,8 @@ def simulate(
             ``SeedSequence([seed, 1, k])``, so any scan can be re-rendered alone.
         start_time_us: UNIX time of the route's ``t = 0`` (µs).
         duration_s: how long to simulate (s); the scene's duration by default.
+        first_scan: start at this scan (each scan is rendered independently, so the
+            result is the same as skipping the earlier ones).
 
     Yields:
         :class:`SimulatedScan` objects, in time order.
@@ -169,59 +172,67 @@ def simulate(
     n = _check_duration(duration, sensor, f"simulate({scene.name!r})")
     model = SensorModel(sensor)
     renderer = ScanRenderer(scene, model)
-    enc = sensor.encoder_counts()
-    flags = sensor.byte10_flags()
+    if not (isinstance(first_scan, int) and 0 <= first_scan):
+        raise SimulationError(f"first_scan must be a non-negative integer, got {first_scan!r}")
     prev_pose: NDArray[np.float64] | None = None
-    for k in range(n):
-        item = _one_scan(renderer, k, seed, int(start_time_us), enc, flags, prev_pose)
-        prev_pose = item.truth.pose
-        yield item
+    if first_scan > 0:
+        prev_pose = scene.ego.pose(int(round((first_scan - 1) * sensor.scan_period_us)) * 1e-6)
+    buf = np.empty((sensor.num_azimuths, model.nfft), np.complex64)
+    for k in range(first_scan, n):
+        field, ts_rows, truth = _front(renderer, k, seed, int(start_time_us), prev_pose, buf)
+        scan = _make_scan(receiver_back_end(field, model), ts_rows, model)
+        prev_pose = truth.pose
+        yield SimulatedScan(scan=scan, truth=truth)
 
 
-def _one_scan(
+def _front(
     renderer: ScanRenderer,
     k: int,
     seed: int,
     start_time_us: int,
-    enc: NDArray[np.uint16],
-    flags: NDArray[np.uint8],
     prev_pose: NDArray[np.float64] | None,
-) -> SimulatedScan:
+    buf: NDArray[np.complex64] | None = None,
+) -> tuple[NDArray[np.complex64], NDArray[np.int64], ScanTruth]:
+    """Scan ``k``'s bin field (before the receiver back end), row times and truth."""
     scene, model = renderer.scene, renderer.model
     sensor = model.config
     offset_us = int(round(k * sensor.scan_period_us))
-    t_first = offset_us * 1e-6
-    geo = scan_geometry(scene, model, t_first)
+    geo = scan_geometry(scene, model, offset_us * 1e-6)
     rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence([int(seed), 1, k])))
-    power = renderer.render(geo, rng)
-    ts_rows = start_time_us + offset_us + model.row_offsets_us
-    scan = RadarScan(
+    field = renderer.field(geo, rng, out=buf)
+    ts_rows = (start_time_us + offset_us + model.row_offsets_us).astype(np.int64)
+    pose = geo.poses[0].copy()
+    t_vel_rel_us = offset_us + 0.5 * float(model.row_offsets_us[-1])
+    truth = ScanTruth(
+        index=k,
+        timestamp_us=int(ts_rows[0]),
+        pose=pose,
+        relative=None if prev_pose is None else between(prev_pose, pose),
+        velocity=np.asarray(scene.ego.body_velocity(t_vel_rel_us * 1e-6), dtype=np.float64),
+        velocity_time_us=start_time_us + t_vel_rel_us,
+        row_poses=geo.poses,
+    )
+    return field, ts_rows, truth
+
+
+def _make_scan(
+    power: NDArray[np.uint8], ts_rows: NDArray[np.int64], model: SensorModel
+) -> RadarScan:
+    sensor = model.config
+    return RadarScan(
         power=power,
         azimuths=model.azimuths.copy(),
-        timestamps=ts_rows.astype(np.int64),
+        timestamps=ts_rows,
         chirp=model.chirp.copy(),
         bin_size_m=float(sensor.bin_size_m),
         range_offset_m=float(sensor.range_offset_m),
         doppler_beta_s=float(sensor.doppler_beta_s),
         timestamp=int(ts_rows[0]),
         source=None,
-        encoder=enc.copy(),
-        flags=flags.copy(),
+        encoder=sensor.encoder_counts(),
+        flags=sensor.byte10_flags(),
         encoder_size=int(sensor.encoder_size),
     )
-    pose = geo.poses[0].copy()
-    t_vel_rel_us = offset_us + 0.5 * float(model.row_offsets_us[-1])
-    vel = scene.ego.body_velocity(t_vel_rel_us * 1e-6)
-    truth = ScanTruth(
-        index=k,
-        timestamp_us=int(ts_rows[0]),
-        pose=pose,
-        relative=None if prev_pose is None else between(prev_pose, pose),
-        velocity=np.asarray(vel, dtype=np.float64),
-        velocity_time_us=start_time_us + t_vel_rel_us,
-        row_poses=geo.poses,
-    )
-    return SimulatedScan(scan=scan, truth=truth)
 
 
 def simulate_route(
@@ -259,8 +270,8 @@ def write_scene_log(
 
     Writes ``radar/<timestamp>.png``, ``radar.timestamps``, ``radar_config.json``,
     ``gt/radar_odometry.csv`` and ``gt/velocity.csv`` with
-    :class:`fusionodom.io.LogWriter`. PNG encoding runs on a second thread while the
-    next scan is rendered.
+    :class:`fusionodom.io.LogWriter`. The receiver back end and PNG encoding run on a
+    second thread while the next scan is rendered.
 
     Args:
         out_dir: the log directory; an existing log there is only replaced with ``force``.
@@ -289,30 +300,41 @@ def _write_into(
     start_time_us: int,
     progress: Callable[[int, int], None] | None,
 ) -> SimulationSummary:
-    """Render every scan into an open writer, then write the ground truth."""
+    """Render every scan into an open writer, then write the ground truth.
+
+    A two-stage pipeline: the main thread runs the renderer's front end (scan k + 1)
+    while a worker thread runs the receiver back end, PNG encoding and writing of
+    scan k. Three rotating field buffers keep memory flat.
+    """
     scene = make_scene()
-    n = num_scans(scene.duration_s, sensor)
+    n = _check_duration(scene.duration_s, sensor, f"simulate({scene.name!r})")
+    model = SensorModel(sensor)
+    renderer = ScanRenderer(scene, model)
+    bufs = [np.empty((sensor.num_azimuths, model.nfft), np.complex64) for _ in range(3)]
     ts: list[int] = []
     poses: list[NDArray[np.float64]] = []
     vels: list[NDArray[np.float64]] = []
     done = [0]
 
-    def write(scan: RadarScan) -> None:
-        writer.write(scan)
+    def back(field: NDArray[np.complex64], ts_rows: NDArray[np.int64]) -> None:
+        writer.write(_make_scan(receiver_back_end(field, model), ts_rows, model))
         done[0] += 1
         if progress is not None:
             progress(done[0], n)
 
-    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="png") as pool:
+    prev_pose: NDArray[np.float64] | None = None
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="radar-back-end") as pool:
         pending: list[Future[None]] = []
-        for item in simulate(scene, sensor=sensor, seed=seed, start_time_us=start_time_us):
-            # At most two scans queued for encoding, so memory stays flat on long logs.
-            while len(pending) >= 2:
+        for k in range(n):
+            # A buffer is free again once the scan that used it three scans ago is done.
+            while len(pending) >= len(bufs) - 1:
                 pending.pop(0).result()
-            pending.append(pool.submit(write, item.scan))
-            ts.append(item.truth.timestamp_us)
-            poses.append(item.truth.pose)
-            vels.append(item.truth.velocity)
+            field, ts_rows, truth = _front(renderer, k, seed, start_time_us, prev_pose, bufs[k % 3])
+            pending.append(pool.submit(back, field, ts_rows))
+            prev_pose = truth.pose
+            ts.append(truth.timestamp_us)
+            poses.append(truth.pose)
+            vels.append(truth.velocity)
         for f in pending:
             f.result()
     t = np.asarray(ts, dtype=np.int64)

@@ -30,6 +30,7 @@ with a tile index so each scan looks only at what is within range.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -204,7 +205,12 @@ class FoliageMedium:
     def __len__(self) -> int:
         return int(self.density.size)
 
-    @property
+    @cached_property
+    def _edges(self) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+        t = self.triangles
+        return t[:, 0], t[:, 1] - t[:, 0], t[:, 2] - t[:, 0]
+
+    @cached_property
     def areas(self) -> NDArray[np.float64]:
         """``(T,)`` triangle areas (m²)."""
         a, b, c = self.triangles[:, 0], self.triangles[:, 1], self.triangles[:, 2]
@@ -225,19 +231,18 @@ class FoliageMedium:
         n = tri.size
         if n == 0:
             return Scatterers.empty()
-        u = rng.random(n)
-        v = rng.random(n)
-        flip = u + v > 1.0
-        u[flip], v[flip] = 1.0 - u[flip], 1.0 - v[flip]
-        t = self.triangles[tri]
-        xy = t[:, 0] + (t[:, 1] - t[:, 0]) * u[:, None] + (t[:, 2] - t[:, 0]) * v[:, None]
+        uv = rng.random((2, n), dtype=np.float32)
+        flip = uv.sum(axis=0) > 1.0
+        uv[:, flip] = 1.0 - uv[:, flip]
+        a, e1, e2 = self._edges
+        xy = a[tri] + e1[tri] * uv[0][:, None] + e2[tri] * uv[1][:, None]
         return Scatterers(
             xy=xy,
-            rcs=(self.rcs[tri] * rng.exponential(1.0, n)).astype(np.float32),
+            rcs=self.rcs[tri].astype(np.float32) * rng.standard_exponential(n, dtype=np.float32),
             normal=np.zeros((n, 2), np.float32),
             two_sided=np.zeros(n, bool),
             specular=np.zeros(n, np.float32),
-            phase=rng.uniform(0.0, 2 * np.pi, n).astype(np.float32),
+            phase=rng.random(n, dtype=np.float32) * np.float32(2 * np.pi),
             material=np.full(n, FOLIAGE, np.int8),
             segment=np.full(n, -1, np.int32),
             ghost_2r=np.zeros(n, bool),
