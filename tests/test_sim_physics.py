@@ -439,10 +439,13 @@ def test_chase_car_double_bounce_ghost_at_twice_the_range():
     )
     scan = first_scan(WorldBuilder(np.random.default_rng(16)), ego, agents=[chase])
     a = np.angle(np.exp(1j * scan.azimuths))
-    j = int(np.argmin(np.abs(np.abs(a) - np.pi)))
+    rows = np.argsort(np.abs(np.abs(a) - np.pi))[:4]  # looking straight back
     face = 12.0 - 2.3  # the car's front face
-    _, h_direct = peak_bin(scan.power[j], to_bin(face), 8)
-    pos, h_ghost = peak_bin(scan.power[j], to_bin(2 * face), 8)
-    floor = noise_level(scan)
-    assert h_ghost > floor + 20 and h_ghost < h_direct - 20
+    direct = max(peak_bin(scan.power[j], to_bin(face), 8)[1] for j in rows)
+    best = max(rows, key=lambda j: peak_bin(scan.power[j], to_bin(2 * face), 8)[1])
+    pos, ghost = peak_bin(scan.power[best], to_bin(2 * face), 8)
+    assert ghost > noise_level(scan) + 20
     assert abs(pos - to_bin(2 * face)) < 3.0
+    # σ_ego / 4πr² below the direct return: 22 dB at 10 m (speckle of the face: ±8 dB).
+    expected = -22.0 - 20 * np.log10(face / 10.0)
+    assert (ghost - direct) / CFG.counts_per_db == pytest.approx(expected, abs=8.0)

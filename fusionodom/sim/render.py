@@ -496,7 +496,8 @@ def _pairs(
     # Double bounce via the ego vehicle: twice the range, twice the closing speed.
     g2 = np.flatnonzero(ghost[pi[keep]])
     if g2.size:
-        amp2 = amp[g2] * np.float32(10 ** (cfg.ghost_2r_db / 20.0))
+        # The extra bounce off the ego car spreads as σ_ego / 4πr²: −22 dB at 10 m.
+        amp2 = amp[g2] * (np.float32(10 ** (cfg.ghost_2r_db / 20.0) * 10.0) / r_k[g2])
         out.append(
             _deposit(rows[g2], 2.0 * (r_k[g2] + shift[g2] * u_k[g2]), amp2, 2.0 * phase[g2], model)
         )

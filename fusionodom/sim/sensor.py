@@ -75,8 +75,10 @@ class SensorConfig:
         atmos_loss_db_per_km: two-way atmospheric loss (dB/km).
         saturation_db: received power (dB over noise) where the receiver saturates.
         leakage_db: peak transmitter-leakage power at zero range (dB over noise).
-        ghost_2r_db: double-bounce ghost (target → ego car → target) relative to the
-            direct return (dB), for flat metal faces within ``ghost_2r_max_range_m``.
+        ghost_2r_db: double-bounce ghost (target → ego car → target → radar) relative
+            to the direct return of a target 10 m away (dB); it falls as r⁻² with the
+            extra bounce's spreading (≈ σ_ego / 4πr², σ_ego ≈ 10 m²). Flat metal faces
+            within 6° of square to the line of sight and ``ghost_2r_max_range_m``.
         ghost_2r_max_range_m: farthest target that gives a 2r ghost (m).
         noise_offset_counts: uint8 value of the receiver-noise power (0 dB).
         counts_per_db: uint8 counts per dB.
@@ -263,6 +265,9 @@ class SensorModel:
         self.chirp = config.chirp_signs()
         self.row_step = 2.0 * np.pi / config.num_azimuths
         self.nfft = _fft_length(config.num_bins + 128)
+        # Build the tables now: the receiver back end reads them from another thread.
+        _ = self._beam, self._beam_envelope, self.range_window, self.noise_gain
+        _ = self.radar_constant
 
     # ------------------------------------------------------------------ antenna
     @cached_property

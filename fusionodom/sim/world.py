@@ -329,14 +329,15 @@ class World:
         t = self.tile_m
         ix = np.arange(int(np.floor((cx - radius) / t)), int(np.floor((cx + radius) / t)) + 1)
         iy = np.arange(int(np.floor((cy - radius) / t)), int(np.floor((cy + radius) / t)) + 1)
-        keys = self._key(np.repeat(ix, iy.size), np.tile(iy, ix.size))
-        pos = np.searchsorted(self._tile_keys, keys)
-        pos = np.clip(pos, 0, max(self._tile_keys.size - 1, 0))
-        hit = (
-            (self._tile_keys.size > 0) & (self._tile_keys[pos] == keys)
-            if self._tile_keys.size
-            else np.zeros(keys.size, bool)
-        )
+        if self._tile_keys.size == 0:
+            return np.zeros(0, np.intp)
+        # Only tiles whose square comes within the radius of the centre.
+        gx = np.clip(cx, ix * t, (ix + 1) * t) - cx
+        gy = np.clip(cy, iy * t, (iy + 1) * t) - cy
+        near = gx[:, None] ** 2 + gy[None, :] ** 2 <= radius * radius
+        keys = self._key(np.repeat(ix, iy.size), np.tile(iy, ix.size))[near.ravel()]
+        pos = np.minimum(np.searchsorted(self._tile_keys, keys), self._tile_keys.size - 1)
+        hit = self._tile_keys[pos] == keys
         if not np.any(hit):
             return np.zeros(0, np.intp)
         starts = self._tile_start[pos[hit]]
