@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from fusionodom.sim.occlusion import OcclusionBuffer, build_occlusion
 from fusionodom.sim.sensor import SensorModel
-from fusionodom.sim.world import Scatterers, Scene
+from fusionodom.sim.world import Scatterers, Scene, World
 
 __all__ = ["ScanGeometry", "ScanRenderer", "receiver_back_end", "render_scan", "scan_geometry"]
 
@@ -205,7 +205,7 @@ def _gather(
 
 
 def _static_candidates(
-    world, model: SensorModel, mid: NDArray[np.float64], reach: float, half_travel: float
+    world: World, model: SensorModel, mid: NDArray[np.float64], reach: float, half_travel: float
 ) -> NDArray[np.intp]:
     """Static scatterers within reach that could possibly show in this scan.
 
@@ -395,7 +395,7 @@ def _scatterer_power(
     geo: ScanGeometry,
     pose_tab: NDArray[np.float64],
     occ: OcclusionBuffer,
-) -> tuple[NDArray[np.bool_], NDArray[np.float32], NDArray[np.bool_], NDArray[np.bool_]]:
+) -> tuple[NDArray[np.bool_], NDArray[np.float32], NDArray[np.bool_]]:
     """Boresight power of every scatterer at the row that sweeps across it.
 
     Visibility, foliage transmission and the incidence law depend on the line of
@@ -407,8 +407,8 @@ def _scatterer_power(
     Returns:
         ``(keep, power, ghost)``: whether the scatterer can show above the noise at all
         (visible and ≥ −30 dB), its boresight power (noise units), and whether it also
-        returns a double-bounce ghost via the ego vehicle (a flat metal face within 6° of square
-        to the line of sight and within ``ghost_2r_max_range_m``).
+        returns a double-bounce ghost via the ego vehicle (a flat metal face within 6°
+        of square to the line of sight and within ``ghost_2r_max_range_m``).
     """
     cfg = model.config
     idx = np.arange(len(sc))
