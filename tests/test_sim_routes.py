@@ -85,6 +85,8 @@ def test_in_memory_generation_touches_no_disk(tmp_path, monkeypatch):
     items = list(simulate_route("wall", duration_s=1.0, seed=0, sensor=TINY))
     assert len(items) == 4 and all(it.scan.source is None for it in items)
     assert list(tmp_path.iterdir()) == []
+    scan, truth = items[1]  # (RadarScan, ground truth) pairs
+    assert scan is items[1].scan and truth.index == 1 and truth.relative is not None
 
 
 def test_byte10_chirp_flag_mode_and_odd_parity(tmp_path):

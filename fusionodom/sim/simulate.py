@@ -81,10 +81,13 @@ class ScanTruth:
 
 @dataclass(frozen=True, eq=False)
 class SimulatedScan:
-    """A rendered scan and its ground truth."""
+    """A rendered scan and its ground truth; unpacks as ``scan, truth``."""
 
     scan: RadarScan
     truth: ScanTruth
+
+    def __iter__(self) -> Iterator[RadarScan | ScanTruth]:
+        return iter((self.scan, self.truth))
 
 
 @dataclass(frozen=True)
