@@ -186,7 +186,8 @@ class VelocityTable:
     Attributes:
         timestamps: ``(N,)`` int64 scan timestamps (µs).
         velocity: ``(N, 3)`` ``(v_x, v_y, yaw_rate)`` in the body frame (m/s, m/s, rad/s),
-            averaged over the scan's own sweep.
+            at the middle of the scan's own sweep (the simulator writes the instantaneous
+            velocity at that instant).
 
     """
 
