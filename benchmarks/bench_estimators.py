@@ -82,34 +82,35 @@ def bench_correlative(n_pairs: int, repeats: int) -> None:
     est, pairs = make_pairs(n_pairs)
     s = est.settings
     truth = [p[4] for p in pairs]
+    steps = (0.5, 0.25, 0.1)
     with torch.no_grad():
         fourier = [match_images(p[2], p[3], s).pose[0].double().numpy() for p in pairs]
-        t_full = statistics.median(
-            median_time(lambda p=p: match_images(p[2], p[3], s), repeats) for p in pairs
-        )
-        feats = [scan_features(p[2][None], s) for p in pairs]
-        t_stream = statistics.median(
-            median_time(
-                lambda p=p, f=f: match_features(f, scan_features(p[3][None], s), s), repeats
-            )
-            for p, f in zip(pairs, feats, strict=True)
-        )
         fe = errors(fourier, truth)
-        rows = [
-            ("fourier (both scans' features)", t_full, fe),
-            ("fourier (streaming)", t_stream, fe),
-        ]
-        mbym = {}
-        for step in (0.5, 0.25, 0.1):
-            poses = [mbym_match(p[2], p[3], s, 6.0, step).double().numpy() for p in pairs]
-            t = statistics.median(
-                median_time(
-                    lambda p=p, st=step: mbym_match(p[2], p[3], s, 6.0, st), max(3, repeats // 2)
-                )
-                for p in tqdm(pairs, desc=f"MbyM step {step}°", leave=False)
-            )
-            mbym[step] = (t, errors(poses, truth))
-            rows.append((f"MbyM ±6°, step {step}°", t, mbym[step][1]))
+        mbym_err = {
+            st: errors([mbym_match(p[2], p[3], s, 6.0, st).double().numpy() for p in pairs], truth)
+            for st in steps
+        }
+        feats = [scan_features(p[2][None], s) for p in pairs]
+        methods = {"fourier (both scans' features)": None, "fourier (streaming)": None}
+        methods.update({f"MbyM ±6°, step {st}°": st for st in steps})
+        times: dict[str, list[float]] = {m: [] for m in methods}
+        # Round robin: every repeat times every method on the same pair back to back, so
+        # the load of this shared machine hits all methods alike; ratios are paired.
+        for _ in tqdm(range(repeats), desc="timing rounds", leave=False):
+            for p, f in zip(pairs, feats, strict=True):
+                for name, st in methods.items():
+                    if name.startswith("fourier (both"):
+                        fn = lambda p=p: match_images(p[2], p[3], s)  # noqa: E731
+                    elif name.startswith("fourier"):
+                        fn = lambda p=p, f=f: match_features(  # noqa: E731
+                            f, scan_features(p[3][None], s), s
+                        )
+                    else:
+                        fn = lambda p=p, st=st: mbym_match(p[2], p[3], s, 6.0, st)  # noqa: E731
+                    t0 = time.perf_counter()
+                    fn()
+                    times[name].append(time.perf_counter() - t0)
+    med = {m: statistics.median(v) for m, v in times.items()}
     # Full estimator per pair in a stream (polar → Cartesian of the new scan included).
     scans = [p[0] for p in pairs]
 
@@ -119,33 +120,40 @@ def bench_correlative(n_pairs: int, repeats: int) -> None:
             e.estimate(a, b)
 
     t_est = median_time(stream, max(3, repeats // 2)) / (len(scans) - 1)
-    print(f"\nCorrelative matching, 256² at 0.25 m/px, {n_pairs} pairs (|t| ≤ 3 m, |θ| ≤ 5°)")
+    print(
+        f"\nCorrelative matching, 256² at 0.25 m/px, {n_pairs} pairs (|t| ≤ 3 m, |θ| ≤ 5°), "
+        f"{repeats} rounds"
+    )
     head = ("median ms", "t rms m", "t max m", "θ rms °", "θ max °")
     print(
         f"{'method':34s} "
         + " ".join(f"{h:>10s}" if i == 0 else f"{h:>8s}" for i, h in enumerate(head))
     )
-    for name, t, e in rows:
+    for name, st in methods.items():
+        e = fe if st is None else mbym_err[st]
         print(
-            f"{name:34s} {t * 1e3:10.1f} {e['t_rms']:8.3f} {e['t_max']:8.3f} "
+            f"{name:34s} {med[name] * 1e3:10.1f} {e['t_rms']:8.3f} {e['t_max']:8.3f} "
             f"{e['r_rms']:8.3f} {e['r_max']:8.3f}"
         )
     print(f"{'estimator.estimate (streaming)':34s} {t_est * 1e3:10.1f}  (incl. polar→Cartesian)")
-    for st, (t_m, e) in mbym.items():
+    full = np.asarray(times["fourier (both scans' features)"])
+    stream_t = np.asarray(times["fourier (streaming)"])
+    for st in steps:
+        tm = np.asarray(times[f"MbyM ±6°, step {st}°"])
+        e = mbym_err[st]
         verdict = "as accurate" if e["r_rms"] <= fe["r_rms"] else "less accurate"
         print(
-            f"ratio MbyM step {st}° / Fourier: {t_m / t_full:5.1f}× "
-            f"(streaming {t_m / t_stream:5.1f}×)"
-            f"  — MbyM θ rms {e['r_rms']:.3f}° vs {fe['r_rms']:.3f}°: {verdict}"
+            f"MbyM step {st}° / Fourier: paired median ratio {np.median(tm / full):5.1f}× "
+            f"(streaming {np.median(tm / stream_t):5.1f}×); MbyM θ rms {e['r_rms']:.3f}° vs "
+            f"{fe['r_rms']:.3f}°: {verdict}"
         )
-    ok = [st for st, (_, e) in mbym.items() if e["r_rms"] <= fe["r_rms"]]
-    step = max(ok) if ok else min(mbym)
-    t_m = mbym[step][0]
+    ok = [st for st in steps if mbym_err[st]["r_rms"] <= fe["r_rms"]]
+    st = max(ok) if ok else min(steps)
+    tm = np.asarray(times[f"MbyM ±6°, step {st}°"])
     note = "" if ok else " (no step reaches the Fourier rotation accuracy; the finest is used)"
     print(
-        f"equal accuracy: MbyM step {step}°{note}: {t_m * 1e3:.1f} ms vs Fourier "
-        f"{t_full * 1e3:.1f} ms → Fourier {t_m / t_full:.1f}× faster "
-        f"(streaming: {t_m / t_stream:.1f}×)"
+        f"equal accuracy: MbyM step {st}°{note}: Fourier {np.median(tm / full):.1f}× faster "
+        f"(streaming: {np.median(tm / stream_t):.1f}×)"
     )
 
 
@@ -156,7 +164,13 @@ def bench_doppler(repeats: int) -> None:
     s0 = render_scan(sc, (0, 0, 0), seed=0, **kw)
     s1 = render_scan(sc, (3, 0.2, 0), seed=1, t0=1_600_000_000_250_000, **kw)
     cfg = DopplerConfig()
-    t_scan = median_time(lambda: scan_velocity(s0, cfg), repeats * 5)
+    runs = []
+    scan_velocity(s0, cfg)
+    for _ in range(repeats * 5):
+        t0 = time.perf_counter()
+        scan_velocity(s0, cfg)
+        runs.append(time.perf_counter() - t0)
+    t_scan, t_min = statistics.median(runs), min(runs)
 
     def pair():
         DopplerEstimator().estimate(s0, s1)
@@ -165,7 +179,10 @@ def bench_doppler(repeats: int) -> None:
     fit = scan_velocity(s0, cfg)
     size = f"{s0.num_azimuths} × {s0.num_bins}"
     print(f"\nDoppler on a {size} scan ({torch.get_num_threads()} torch threads)")
-    print(f"  per scan (radial velocities + fit): {t_scan * 1e3:.1f} ms  (target < 20 ms)")
+    print(
+        f"  per scan (radial velocities + fit): median {t_scan * 1e3:.1f} ms, "
+        f"fastest {t_min * 1e3:.1f} ms of {len(runs)}  (target < 20 ms)"
+    )
     print(f"  per pair with both scans uncached:  {t_pair * 1e3:.1f} ms")
     print(
         f"  fit: v = ({fit.v[0]:.3f}, {fit.v[1]:.3f}) m/s, truth {v}, "
