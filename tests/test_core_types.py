@@ -102,3 +102,26 @@ def test_estimate_from_gaussian_grids():
     m, _ = e.grid_1d("tx").moments()
     assert m == pytest.approx(1.0, abs=1e-6)
     assert e.grid_1d("ty") is None
+
+
+def test_results_pickle_round_trip():
+    import pickle
+
+    from fusionodom.pipeline import PipelineConfig, Trajectory
+
+    e = Estimate(
+        mean=[1, 2, 0.1],
+        cov=np.eye(3),
+        name="x",
+        grids={"tx": gaussian_grid(1.0, 0.1, np.linspace(-1, 5, 11))},
+        info={"vx": 4.0},
+    )
+    b = pickle.loads(pickle.dumps(e))
+    np.testing.assert_array_equal(b.mean, e.mean)
+    np.testing.assert_array_equal(b.grids["tx"].logits, e.grids["tx"].logits)
+    assert b.info["vx"] == 4.0
+    t = Trajectory(timestamps=[0, 1, 2], relative=np.ones((2, 3)), estimates={"a": np.ones((2, 3))})
+    tb = pickle.loads(pickle.dumps(t))
+    np.testing.assert_array_equal(tb.estimates["a"], t.estimates["a"])
+    c = PipelineConfig(estimator_options={"doppler": {"x": 1}}, estimators=("doppler",))
+    assert pickle.loads(pickle.dumps(c)) == c

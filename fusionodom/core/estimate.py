@@ -70,6 +70,13 @@ class Estimate:
         object.__setattr__(self, "grids", MappingProxyType(dict(self.grids)))
         object.__setattr__(self, "info", MappingProxyType(dict(self.info)))
 
+    def __reduce__(self) -> tuple:
+        # Read-only mapping views do not pickle; rebuild from plain dicts (multiprocessing).
+        return (
+            type(self),
+            (self.mean, self.cov, self.name, self.valid, dict(self.grids), dict(self.info)),
+        )
+
     @property
     def std(self) -> NDArray[np.float64]:
         """``(3,)`` standard deviations of ``(t_x, t_y, θ)``."""

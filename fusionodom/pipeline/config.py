@@ -61,6 +61,10 @@ class PipelineConfig:
         )
         object.__setattr__(self, "fuser_options", MappingProxyType(dict(self.fuser_options)))
 
+    def __reduce__(self) -> tuple:
+        # The read-only mapping views do not pickle; rebuild from plain data.
+        return (_rebuild_config, (self.to_dict(),))
+
     @classmethod
     def from_dict(cls, data: Mapping[str, Any], where: str = "config") -> PipelineConfig:
         """Build from a mapping (e.g. a parsed JSON file); unknown keys are an error."""
@@ -97,3 +101,7 @@ class PipelineConfig:
             "fuser_options": dict(self.fuser_options),
             "prior": self.prior,
         }
+
+
+def _rebuild_config(data: dict[str, Any]) -> PipelineConfig:
+    return PipelineConfig.from_dict(data)

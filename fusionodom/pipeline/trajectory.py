@@ -60,6 +60,21 @@ class Trajectory:
     def __len__(self) -> int:
         return int(self.timestamps.size)
 
+    def __reduce__(self) -> tuple:
+        # The read-only mapping view does not pickle; rebuild from a plain dict.
+        return (
+            _rebuild_trajectory,
+            (
+                self.timestamps,
+                self.relative,
+                dict(self.estimates),
+                self.fused_std,
+                self.coasted,
+                self.skipped,
+                self.name,
+            ),
+        )
+
     @property
     def poses(self) -> NDArray[np.float64]:
         """``(N, 3)`` poses of every scan in the first scan's frame."""
@@ -105,6 +120,10 @@ class Trajectory:
     def from_csv(cls, path: str | Path, name: str | None = None) -> Trajectory:
         """Read an Oxford-format odometry CSV as a trajectory."""
         return cls.from_table(read_odometry_csv(path), name=name or Path(path).stem)
+
+
+def _rebuild_trajectory(*args: object) -> Trajectory:
+    return Trajectory(*args)  # type: ignore[arg-type]
 
 
 def align_relative(
