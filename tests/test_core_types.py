@@ -125,3 +125,13 @@ def test_results_pickle_round_trip():
     np.testing.assert_array_equal(tb.estimates["a"], t.estimates["a"])
     c = PipelineConfig(estimator_options={"doppler": {"x": 1}}, estimators=("doppler",))
     assert pickle.loads(pickle.dumps(c)) == c
+
+
+def test_gaussian_grid_with_outlier_floor_is_a_mixture():
+    support = np.linspace(-1, 5, 127)
+    g = gaussian_grid(2.0, 0.01, support, outlier=0.1)
+    p = g.probabilities()
+    pure = softmax(-0.5 * (support - 2.0) ** 2 / 0.01)
+    np.testing.assert_allclose(p, 0.9 * pure + 0.1 / 127, rtol=1e-12)
+    with pytest.raises(ConfigError):
+        gaussian_grid(0.0, 1.0, support, outlier=1.0)

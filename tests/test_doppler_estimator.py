@@ -167,11 +167,23 @@ def test_grids_follow_the_fit_and_its_confidence():
         -1.0,
         1.0,
     )
-    assert tx.moments()[0] == pytest.approx(e.mean[0], abs=0.01)
-    assert ty.moments()[0] == pytest.approx(e.mean[1], abs=0.01)
-    # A less confident fit gives a flatter distribution.
-    wide = est._grid(e.mean[0], 0.25, tx.support)
-    assert wide.probabilities().max() < tx.probabilities().max()
+    # The grid is (1 - eps) N(mean) + eps uniform: its mean is the mixture's.
+    eps = e.info["grid_outlier_floor"]
+    assert 0.01 <= eps <= 0.5
+    for g, m in ((tx, e.mean[0]), (ty, e.mean[1])):
+        expected = (1 - eps) * m + eps * g.support.mean()
+        assert g.moments()[0] == pytest.approx(expected, abs=0.01)
+        assert abs(g.support[np.argmax(g.logits)] - m) <= 0.5 * (g.support[1] - g.support[0])
+
+    # A less confident fit stays flatter *after* the paper's standardisation (what the
+    # softmax fuser reads): c = max softmax(z(l) / 1.2).
+    def confidence(grid):
+        z = (grid.logits - grid.logits.mean()) / grid.logits.std()
+        return np.exp(z / 1.2).max() / np.exp(z / 1.2).sum()
+
+    wide = est._grid(e.mean[0], 0.25, tx.support, eps)
+    wider = est._grid(e.mean[0], 1.0, tx.support, eps)
+    assert confidence(wider) < confidence(wide) < confidence(tx)
 
 
 def test_previous_without_modulation_falls_back_to_the_current_velocity():

@@ -122,13 +122,30 @@ def grid_moments(
     return mean, var + step * step / 12.0
 
 
-def gaussian_grid(mean: float, variance: float, support: ArrayLike) -> ScoreGrid1D:
+def gaussian_grid(
+    mean: float, variance: float, support: ArrayLike, outlier: float = 0.0
+) -> ScoreGrid1D:
     """The logits of a Gaussian ``N(mean, variance)`` sampled on ``support``.
 
-    The inverse of :func:`grid_moments` up to quantisation: for a variance well above
-    the support spacing and a mean well inside it, the grid's moments come back.
+    With ``outlier = 0`` the logits are the Gaussian's log-density up to a constant,
+    ``−(s − mean)² / (2·variance)``: the inverse of :func:`grid_moments` up to
+    quantisation (for a variance well above the spacing and a mean well inside the
+    support the grid's moments come back).
+
+    With ``0 < outlier < 1`` they are the log-probabilities of a mixture
+    ``(1 − outlier)·N + outlier·uniform`` over the bins, the shape of a classifier's
+    output (a peak on a floor). Unlike pure quadratic logits, whose shape after
+    standardisation is the same for every variance, such a grid stays sharp or flat
+    after zero-mean unit-variance normalisation as the estimate is confident or not,
+    which is what the paper's softmax fuser reads.
     """
     if not variance > 0:
         raise ConfigError(f"variance must be positive, got {variance}")
+    if not 0.0 <= outlier < 1.0:
+        raise ConfigError(f"outlier probability must be in [0, 1), got {outlier}")
     s = np.asarray(support, dtype=np.float64)
-    return ScoreGrid1D(s, -0.5 * (s - mean) ** 2 / variance)
+    logits = -0.5 * (s - mean) ** 2 / variance
+    if outlier > 0:
+        p = softmax(logits)
+        logits = np.log((1.0 - outlier) * p + outlier / s.size)
+    return ScoreGrid1D(s, logits)

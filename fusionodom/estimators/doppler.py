@@ -14,12 +14,16 @@ exactly ``[previous.timestamp, current.timestamp]`` (:mod:`.velocity.interval`).
 The :class:`~fusionodom.core.Estimate` has ``(t_x, t_y)`` and their covariance; θ is
 not observable from Doppler, so its mean is 0 with variance
 :data:`~fusionodom.core.estimate.UNOBSERVED_VARIANCE` and ``info["theta"]`` says so.
-``grids["tx"]`` / ``grids["ty"]`` are the logits of the Gaussian on the DAVE-NN
-supports (t_x ∈ [−1, 5] m, t_y ∈ [−1, 1] m, 127 bins), ``−(s − μ)² / (2 (σ² + (Δ/2)²))``
-for bin spacing Δ: a confident fit gives a sharp grid, a poor one a flat grid, so the
-paper's softmax fuser consumes it exactly like DAVE-NN's logits (the ``(Δ/2)²`` term
-keeps a very sharp Gaussian from falling between bins, so the grid's softmax mean
-stays the fit's mean).
+``grids["tx"]`` / ``grids["ty"]`` are classifier-like logits on the DAVE-NN supports
+(t_x ∈ [−1, 5] m, t_y ∈ [−1, 1] m, 127 bins): the log-probabilities of
+``(1 − ε)·N(μ, σ² + (Δ/2)²) + ε·uniform`` over the bins (spacing Δ), with ε the fit's
+outlier fraction (``1 − inliers / measurements``, clipped to
+``[outlier_floor_min, outlier_floor_max]``). A confident fit gives a sharp peak on a low
+floor, a poor one a broad peak on a high floor, and that survives the paper's
+zero-mean unit-variance normalisation, so the softmax fuser reads this estimator's
+confidence exactly as it reads DAVE-NN's logits. (Pure Gaussian log-densities would
+not: after standardisation a parabola looks the same whatever its σ.) The ``(Δ/2)²``
+term keeps a very sharp Gaussian from falling between bins.
 """
 
 from __future__ import annotations
@@ -64,6 +68,7 @@ class DopplerConfig:
         accel_std_m_s2: acceleration allowance when only one scan's velocity is usable.
         tx_support_m, ty_support_m: ``(low, high)`` of the output grids (m).
         grid_bins: number of bins of each grid.
+        outlier_floor_min, outlier_floor_max: bounds of the grids' outlier floor ε.
         cache_size: number of scans whose velocity is kept.
     """
 
@@ -87,6 +92,8 @@ class DopplerConfig:
     tx_support_m: tuple[float, float] = (-1.0, 5.0)
     ty_support_m: tuple[float, float] = (-1.0, 1.0)
     grid_bins: int = 127
+    outlier_floor_min: float = 0.01
+    outlier_floor_max: float = 0.5
     cache_size: int = 4
 
     def __post_init__(self) -> None:
@@ -96,6 +103,11 @@ class DopplerConfig:
                 raise ConfigError(f"{name} must be (low, high) with high > low, got {(lo, hi)}")
         if not (isinstance(self.grid_bins, int) and self.grid_bins >= 2):
             raise ConfigError(f"grid_bins must be an integer >= 2, got {self.grid_bins!r}")
+        if not 0 < self.outlier_floor_min <= self.outlier_floor_max < 1:
+            raise ConfigError(
+                "need 0 < outlier_floor_min <= outlier_floor_max < 1, got "
+                f"{self.outlier_floor_min}, {self.outlier_floor_max}"
+            )
         if not self.accel_std_m_s2 >= 0:
             raise ConfigError(f"accel_std_m_s2 must be >= 0, got {self.accel_std_m_s2}")
         self.radial_settings()
@@ -168,9 +180,15 @@ class DopplerEstimator:
         """The (cached) velocity fit of ``scan``."""
         return self._cache.get(scan, lambda s: scan_velocity(s, self.config))
 
-    def _grid(self, mean: float, var: float, support: np.ndarray) -> ScoreGrid1D:
+    def _outlier_fraction(self, *fits: VelocityFit) -> float:
+        used = [f for f in fits if f.valid and f.measurements > 0]
+        frac = float(np.mean([1.0 - f.inliers / f.measurements for f in used])) if used else 1.0
+        c = self.config
+        return float(np.clip(frac, c.outlier_floor_min, c.outlier_floor_max))
+
+    def _grid(self, mean: float, var: float, support: np.ndarray, outlier: float) -> ScoreGrid1D:
         step = float(support[1] - support[0])
-        return gaussian_grid(mean, var + (0.5 * step) ** 2, support)
+        return gaussian_grid(mean, var + (0.5 * step) ** 2, support, outlier=outlier)
 
     def estimate(self, previous: RadarScan | None, current: RadarScan) -> Estimate:
         """Translation of ``current`` in ``previous``'s frame over their timestamps."""
@@ -195,9 +213,10 @@ class DopplerEstimator:
         cov[:2, :2] = motion.cov
         cov[2, 2] = UNOBSERVED_VARIANCE
         mean = np.array([motion.translation[0], motion.translation[1], 0.0])
+        eps = self._outlier_fraction(prev, cur)
         grids = {
-            "tx": self._grid(mean[0], cov[0, 0], self.tx_support),
-            "ty": self._grid(mean[1], cov[1, 1], self.ty_support),
+            "tx": self._grid(mean[0], cov[0, 0], self.tx_support, eps),
+            "ty": self._grid(mean[1], cov[1, 1], self.ty_support, eps),
         }
         info: dict[str, object] = {
             "theta": "unobserved: Doppler measures translation only (mean 0, variance "
@@ -208,6 +227,7 @@ class DopplerEstimator:
             "dt_s": motion.dt_s,
             "vx_interval": float(motion.velocity[0]),
             "vy_interval": float(motion.velocity[1]),
+            "grid_outlier_floor": eps,
         }
         for tag, fit in (("", cur), ("_prev", prev)):
             info[f"valid{tag}"] = bool(fit.valid)
