@@ -456,11 +456,13 @@ def _tunnel_section(
     hedge_before_m: float = 0.0,
     hedge_after_m: float = 0.0,
 ) -> None:
-    """A straight lane between hedges, long enough for about ``duration_s`` seconds.
+    """A rural lane between hedges, long enough for about ``duration_s`` seconds.
 
     The speed keeps changing: targets of 5–16 m/s held for 120–250 m each, reached
     with the planner's accelerations; the section ends when the targets add up to the
-    requested time.
+    requested time. Like a real country road it is not ruler-straight: each stretch
+    bends gently (2–8° over 40 % of its length, radii of hundreds of metres), so the
+    heading changes while the hedges still offer nothing to match along the track.
     """
     s0 = plan.s
     s, t = s0, 0.0
@@ -469,9 +471,14 @@ def _tunnel_section(
         v = float(rng.uniform(5.0, 16.0))
         ln = min(ln, max(40.0, (duration_s - t) * v))  # the last target only as long as needed
         plan.limit(s, s + ln, v)
+        angle = float(np.deg2rad(rng.uniform(2.0, 8.0)) * rng.choice([-1.0, 1.0]))
+        arc = 0.4 * ln
+        lead = 0.5 * (ln - arc - _RAMP_M)
+        plan.straight(lead)
+        plan.turn(angle, arc / abs(angle))
+        plan.straight(s + ln - plan.s)
         s += ln
         t += ln / v
-    plan.straight(s - s0)
     s1 = plan.s
     plan.sections.append((s0, s1, "tunnel"))
     plan.clutter.append(ClutterZone(s_start=s0, cnr_db_at_10m=14.0))
