@@ -147,3 +147,12 @@ def test_config_validation(tmp_path):
     (tmp_path / "c.json").write_text('{"estimators": ["doppler"], "fuser": "none"}')
     c = PipelineConfig.from_file(tmp_path / "c.json")
     assert c.estimators == ("doppler",) and c.fuser == "none"
+
+
+def test_fuser_reading_a_missing_estimator_is_refused():
+    import fusionodom
+
+    with pytest.raises(ConfigError, match=r"reads estimator\(s\) \['correlative'\]"):
+        Pipeline(estimators={"oracle": Oracle({})}, fuser=fusionodom.create_fuser("none"))
+    with pytest.raises(ConfigError, match="doppler"):
+        Pipeline.from_config(PipelineConfig(estimators=("correlative",), fuser="softmax"))

@@ -63,9 +63,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--duration",
         type=float,
-        default=60.0,
+        default=90.0,
         metavar="SECONDS",
-        help="length of the simulated log (default 60 s = 240 scans)",
+        help="length of the simulated log (default 90 s = 360 scans: campus, tunnel, wall)",
     )
     p.add_argument("--seed", type=int, default=0, metavar="N", help="simulation seed (default 0)")
     p.add_argument(

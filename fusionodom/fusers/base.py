@@ -23,6 +23,11 @@ class Fuser(Protocol):
 
     name: str
 
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Names of the estimators whose estimates this fuser reads (empty: any)."""
+        ...
+
     def reset(self) -> None:
         """Forget all state (start of a new sequence)."""
         ...

@@ -102,9 +102,11 @@ class KalmanConfig:
                 f"kalman fuser option measurement_jacobian must be one of "
                 f"{MEASUREMENT_JACOBIANS}, got {self.measurement_jacobian!r}"
             )
-        if isinstance(self.max_rejected_steps, bool) or not isinstance(
-            self.max_rejected_steps, int
-        ) or self.max_rejected_steps < 1:
+        if (
+            isinstance(self.max_rejected_steps, bool)
+            or not isinstance(self.max_rejected_steps, int)
+            or self.max_rejected_steps < 1
+        ):
             raise ConfigError(
                 "kalman fuser option max_rejected_steps must be a positive integer, "
                 f"got {self.max_rejected_steps!r}"
@@ -166,6 +168,11 @@ class KalmanFuser:
     """
 
     name = "kalman"
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Estimator names this fuser needs; empty: it uses whatever valid estimates come."""
+        return tuple(self.config.estimators or ())
 
     def __init__(self, *, config: KalmanConfig | None = None, **options: Any) -> None:
         self.config = build_config(KalmanConfig, config, options, self.name)

@@ -43,6 +43,11 @@ class PassthroughFuser:
 
     name = "none"
 
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Estimator names this fuser needs (checked when a pipeline is built)."""
+        return (self.config.source,)
+
     def __init__(self, *, config: PassthroughConfig | None = None, **options: Any) -> None:
         self.config = build_config(PassthroughConfig, config, options, self.name)
 
@@ -60,6 +65,9 @@ class PassthroughFuser:
                 self.name, f"{src!r} gave no valid estimate: {e.info.get('reason', 'no reason')}"
             )
         return Estimate(
-            mean=e.mean, cov=e.cov, name=self.name, grids=e.grids,
+            mean=e.mean,
+            cov=e.cov,
+            name=self.name,
+            grids=e.grids,
             info={**e.info, "source": src},
         )

@@ -130,9 +130,7 @@ def _block_rotation(theta: float) -> NDArray[np.float64]:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def tangent_covariance(
-    pose: NDArray[np.float64], cov: NDArray[np.float64]
-) -> NDArray[np.float64]:
+def tangent_covariance(pose: NDArray[np.float64], cov: NDArray[np.float64]) -> NDArray[np.float64]:
     """Parameter covariance of ``(t_x, t_y, θ)`` → covariance of GTSAM's local ``ξ``.
 
     GTSAM perturbs on the right, ``p ⊕ ξ = p · Exp(ξ) ≈ (t + R(θ) ξ_ρ, θ + ξ_θ)``, so
@@ -215,6 +213,11 @@ class PoseGraphFuser:
 
     name = "pose-graph"
 
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Estimator names this fuser needs; empty: it uses whatever valid estimates come."""
+        return tuple(self.config.estimators or ())
+
     def __init__(self, *, config: PoseGraphConfig | None = None, **options: Any) -> None:
         self.config = build_config(PoseGraphConfig, config, options, self.name)
         self.reset()
@@ -259,9 +262,11 @@ class PoseGraphFuser:
         stamps: dict[int, float] = {}
         k = self._k + 1
         if k == 1:
-            graph.add(gtsam.PriorFactorPose2(
-                X(0), gtsam.Pose2(), gtsam.noiseModel.Isotropic.Sigma(3, _ANCHOR_SIGMA)
-            ))
+            graph.add(
+                gtsam.PriorFactorPose2(
+                    X(0), gtsam.Pose2(), gtsam.noiseModel.Isotropic.Sigma(3, _ANCHOR_SIGMA)
+                )
+            )
             values.insert(X(0), gtsam.Pose2())
             stamps[X(0)] = 0.0
             previous = gtsam.Pose2()
@@ -283,8 +288,9 @@ class PoseGraphFuser:
             coast = gtsam.noiseModel.Isotropic.Variance(3, WEAK_VARIANCE)
             graph.add(gtsam.BetweenFactorPose2(X(k - 1), X(k), gtsam.Pose2(*guess), coast))
         if cfg.smoothness and k >= 2:
-            graph.add(smoothness_factor((X(k - 2), X(k - 1), X(k)), self._last_dt, dt,
-                                        cfg.accel_noise))
+            graph.add(
+                smoothness_factor((X(k - 2), X(k - 1), X(k)), self._last_dt, dt, cfg.accel_noise)
+            )
 
         self._smoother.update(graph, values, stamps)
         for _ in range(cfg.iterations - 1):
@@ -295,9 +301,11 @@ class PoseGraphFuser:
         a, b = est.atPose2(X(k - 1)), est.atPose2(X(k))
         h1, h2 = np.zeros((3, 3), order="F"), np.zeros((3, 3), order="F")
         rel = a.between(b, h1, h2)
-        joint = self._smoother.getISAM2().jointMarginalCovariance(
-            gtsam.KeyVector([X(k - 1), X(k)])
-        ).fullMatrix()
+        joint = (
+            self._smoother.getISAM2()
+            .jointMarginalCovariance(gtsam.KeyVector([X(k - 1), X(k)]))
+            .fullMatrix()
+        )
         H = np.hstack([h1, h2])
         mean = _pose(rel)
         cov = _positive_definite(parameter_covariance(mean, H @ joint @ H.T))
@@ -310,7 +318,8 @@ class PoseGraphFuser:
         if not usable:
             return invalid_estimate(self.name, "no valid estimate to fuse (graph coasted)")
         info: dict[str, object] = {
-            "used": ",".join(usable), "window": float(min(k + 1, cfg.window))
+            "used": ",".join(usable),
+            "window": float(min(k + 1, cfg.window)),
         }
         for name, e in usable.items():
             # Whitened residual of each estimate at the solution: large = down-weighted.

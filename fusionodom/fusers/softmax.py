@@ -163,6 +163,11 @@ class SoftmaxFuser:
 
     name = "softmax"
 
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        """Estimator names this fuser needs (checked when a pipeline is built)."""
+        return (self.config.scan_matcher, self.config.velocity)
+
     def __init__(self, *, config: SoftmaxConfig | None = None, **options: Any) -> None:
         self.config = build_config(SoftmaxConfig, config, options, self.name)
 
@@ -198,7 +203,9 @@ class SoftmaxFuser:
         cfg = self.config
         if s is not None:
             return Estimate(
-                mean=s.mean, cov=s.cov, name=self.name,
+                mean=s.mean,
+                cov=s.cov,
+                name=self.name,
                 info={"w_S": 1.0, "w_D": 0.0, "used": cfg.scan_matcher},
             )
         if d is not None:
@@ -207,7 +214,9 @@ class SoftmaxFuser:
             cov[2, :] = cov[:, 2] = 0.0
             cov[2, 2] = UNOBSERVED_VARIANCE
             return Estimate(
-                mean=d.mean, cov=cov, name=self.name,
+                mean=d.mean,
+                cov=cov,
+                name=self.name,
                 info={"w_S": 0.0, "w_D": 1.0, "used": cfg.velocity},
             )
         return invalid_estimate(

@@ -99,6 +99,15 @@ class Pipeline:
         if prior not in PRIORS:
             raise ConfigError(f"prior must be one of {PRIORS}, got {prior!r}")
         self.estimators = dict(estimators)
+        # A fuser reading an estimator the pipeline does not run would silently coast on
+        # its prior for the whole log: refuse it here instead.
+        missing = [n for n in getattr(fuser, "inputs", ()) if n not in self.estimators]
+        if missing:
+            raise ConfigError(
+                f"fuser {getattr(fuser, 'name', fuser)!r} reads estimator(s) {missing}, but the "
+                f"pipeline runs only {list(self.estimators)}; add them to the estimators or "
+                "set the fuser's options (e.g. fuser_options={'source': ...} for 'none')"
+            )
         self.fuser = fuser
         self.prior = prior
         self.name = name or f"{'+'.join(self.estimators)}/{getattr(fuser, 'name', 'fuser')}"

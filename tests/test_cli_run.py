@@ -1,0 +1,158 @@
+"""The run / demo commands as a new user meets them, on simulated and real logs."""
+
+import csv
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from fusionodom.cli import main
+from fusionodom.io import RadarLog
+from fusionodom.sim.sensor import SensorConfig
+from fusionodom.sim.simulate import write_log
+
+
+@pytest.fixture(scope="module")
+def small_log(tmp_path_factory):
+    out = tmp_path_factory.mktemp("sim") / "log"
+    write_log(
+        out,
+        route="campus",
+        duration_s=3.0,
+        seed=3,
+        sensor=SensorConfig(num_azimuths=128, num_bins=512, bin_size_m=0.25),
+    )
+    return out
+
+
+def _rows(path):
+    with open(path) as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_run_writes_odometry_metrics_and_plots(small_log, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["run", str(small_log), "--out", str(out), "--no-progress"]) == 0
+    log = RadarLog(small_log)
+    rows = _rows(out / "odometry.csv")
+    assert len(rows) == len(log) - 1
+    assert [int(r["source_radar_timestamp"]) for r in rows] == log.timestamps[1:].tolist()
+    m = json.loads((out / "metrics.json").read_text())
+    assert {
+        "translation_error_pct",
+        "rotation_error_deg_per_km",
+        "catastrophic_frames",
+        "frames",
+    } <= set(m)
+    assert m["frames"] == len(log) - 1 and m["catastrophic_frames"] == 0
+    assert (out / "trajectory.png").stat().st_size > 0
+    assert (out / "forward_signal.png").stat().st_size > 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["config"]["fuser"] == "softmax"
+    # A second run refuses to overwrite, and --force allows it.
+    assert main(["run", str(small_log), "--out", str(out), "--no-progress"]) == 2
+    assert "--force" in capsys.readouterr().err
+    assert (
+        main(
+            [
+                "run",
+                str(small_log),
+                "--out",
+                str(out),
+                "--no-progress",
+                "--force",
+                "--estimators",
+                "doppler",
+                "--fuser",
+                "none",
+                "--no-plots",
+            ]
+        )
+        == 2
+    )
+    assert "source" in capsys.readouterr().err  # none needs to be told which estimator
+
+
+@pytest.mark.parametrize("est", ["correlative", "doppler"])
+def test_single_estimator_baselines(small_log, tmp_path, est):
+    cfg = tmp_path / "cfg.json"
+    cfg.write_text(
+        json.dumps({"estimators": [est], "fuser": "none", "fuser_options": {"source": est}})
+    )
+    out = tmp_path / est
+    assert (
+        main(
+            [
+                "run",
+                str(small_log),
+                "--out",
+                str(out),
+                "--config",
+                str(cfg),
+                "--no-progress",
+                "--no-plots",
+            ]
+        )
+        == 0
+    )
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["frames"] == len(RadarLog(small_log)) - 1
+
+
+def test_log_without_ground_truth_and_with_a_corrupt_scan(small_log, tmp_path, capsys):
+    log_dir = tmp_path / "log"
+    shutil.copytree(small_log, log_dir)
+    shutil.rmtree(log_dir / "gt")
+    log = RadarLog(log_dir)
+    bad = log.scan_path(5)
+    bad.write_bytes(bad.read_bytes()[:200])
+    out = tmp_path / "out"
+    assert main(["run", str(log_dir), "--out", str(out), "--no-progress", "--no-plots"]) == 0
+    captured = capsys.readouterr()
+    assert "skipped scan 5" in captured.err and "without metrics" in captured.out
+    assert not (out / "metrics.json").exists()
+    rows = _rows(out / "odometry.csv")
+    # Every listed scan keeps its row: the corrupt one is bridged on the prior.
+    assert [int(r["source_radar_timestamp"]) for r in rows] == log.timestamps[1:].tolist()
+    x = np.array([float(r["x"]) for r in rows])
+    assert np.all(np.isfinite(x)) and x[4] == pytest.approx(x[3], rel=0.2)
+
+
+def test_run_on_the_real_boreas_scan(boreas_log_dir, tmp_path, capsys):
+    out = tmp_path / "boreas"
+    assert main(["run", str(boreas_log_dir), "--out", str(out), "--no-progress"]) == 0
+    assert "1 scans" in capsys.readouterr().out
+    assert _rows(out / "odometry.csv") == []
+
+
+def test_demo_on_a_given_log(small_log, tmp_path, capsys):
+    out = tmp_path / "demo"
+    assert main(["demo", "--log", str(small_log), "--out", str(out), "--no-progress"]) == 0
+    text = capsys.readouterr().out
+    for row in (
+        "raw scan matching",
+        "doppler alone",
+        "fused: softmax (paper)",
+        "fused: kalman",
+        "fused: pose-graph",
+    ):
+        assert row in text
+    res = json.loads((out / "results.json").read_text())
+    assert set(res["methods"]) >= {"fused: kalman", "fused: pose-graph"}
+    assert (out / "trajectory.png").exists() and (out / "table.txt").exists()
+    # The demo replaces only what it wrote itself.
+    other = tmp_path / "mine"
+    other.mkdir()
+    (other / "notes.txt").write_text("keep")
+    assert main(["demo", "--log", str(small_log), "--out", str(other), "--no-progress"]) == 2
+    assert (other / "notes.txt").read_text() == "keep"
+
+
+def test_every_command_explains_its_options(capsys):
+    for cmd in ("info", "run", "evaluate", "demo", "simulate", "make-splits"):
+        with pytest.raises(SystemExit) as exc:
+            main([cmd, "--help"])
+        assert exc.value.code == 0
+        text = capsys.readouterr().out
+        assert "usage: fusionodom " + cmd in text
