@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fusionodom.cli.options import add_progress_option, add_step_option
 from fusionodom.errors import OutputExistsError
 from fusionodom.io import RadarLog
 from fusionodom.pipeline import PipelineConfig, ground_truth_trajectory
@@ -74,14 +75,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="LOG_DIR",
         help="use this existing log instead of simulating one",
     )
-    p.add_argument(
-        "--step",
-        type=int,
-        default=1,
-        metavar="K",
-        help="KITTI metric: start a segment every K frames (default 1)",
-    )
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+    add_step_option(p)
+    add_progress_option(p)
     p.set_defaults(func=_run)
 
 

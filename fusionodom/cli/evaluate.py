@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
+from fusionodom.cli.options import add_step_option
 from fusionodom.pipeline import Trajectory
 from fusionodom.pipeline.evaluation import evaluate
 
@@ -25,13 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     )
     p.add_argument("--gt", required=True, metavar="GT.csv", help="ground-truth odometry CSV")
     p.add_argument("--est", required=True, metavar="EST.csv", help="estimated odometry CSV")
-    p.add_argument(
-        "--step",
-        type=int,
-        default=1,
-        metavar="K",
-        help="start a KITTI segment every K frames (default 1; the devkit uses 10)",
-    )
+    add_step_option(p)
     p.add_argument(
         "--catastrophic-m",
         type=float,

@@ -8,6 +8,7 @@ import sys
 import time
 from pathlib import Path
 
+from fusionodom.cli.options import add_progress_option, add_step_option
 from fusionodom.errors import OutputExistsError
 from fusionodom.io import RadarLog
 from fusionodom.pipeline import Pipeline, PipelineConfig
@@ -54,15 +55,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument(
         "--max-scans", type=int, default=None, metavar="N", help="process only the first N scans"
     )
-    p.add_argument(
-        "--step",
-        type=int,
-        default=1,
-        metavar="K",
-        help="KITTI metric: start a segment every K frames (default 1)",
-    )
+    add_step_option(p)
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
-    p.add_argument("--no-progress", action="store_true", help="hide the progress bar")
+    add_progress_option(p)
     p.add_argument(
         "--force", action="store_true", help="overwrite outputs of an earlier run in OUT_DIR"
     )
