@@ -149,6 +149,16 @@ def test_config_validation(tmp_path):
     assert c.estimators == ("doppler",) and c.fuser == "none"
 
 
+@pytest.mark.parametrize(
+    "data",
+    [{"estimators": 5}, {"estimator_options": ["doppler"]}, {"fuser_options": [1]}],
+)
+def test_config_wrong_json_types_are_config_errors(data):
+    # A number for the estimator list or a list for an options object is bad user input.
+    with pytest.raises(ConfigError, match="cfg.json"):
+        PipelineConfig.from_dict(data, where="cfg.json")
+
+
 def test_fuser_reading_a_missing_estimator_is_refused():
     import fusionodom
 

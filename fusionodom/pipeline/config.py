@@ -73,12 +73,16 @@ class PipelineConfig:
         if unknown:
             raise ConfigError(f"{where}: unknown keys {unknown}; allowed: {sorted(known)}")
         d = dict(data)
-        if "estimators" in d and not isinstance(d["estimators"], str):
-            d["estimators"] = tuple(d["estimators"])
         try:
+            if "estimators" in d and not isinstance(d["estimators"], str):
+                d["estimators"] = tuple(d["estimators"])
             return cls(**d)
-        except TypeError as exc:
-            raise ConfigError(f"{where}: {exc}") from exc
+        except (TypeError, AttributeError) as exc:
+            # Values of the wrong JSON type (a number for a list, a list for an object).
+            raise ConfigError(
+                f"{where}: {exc}; estimators is a list of names (or a comma-separated "
+                "string), estimator_options and fuser_options are objects"
+            ) from exc
 
     @classmethod
     def from_file(cls, path: str | Path) -> PipelineConfig:
