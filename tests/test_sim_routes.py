@@ -121,6 +121,32 @@ def test_bad_durations_are_rejected_before_anything_is_written(tmp_path, duratio
         list(simulate_route("wall", duration_s=duration, sensor=TINY))
 
 
+@pytest.mark.parametrize("seed", [-1, 1.5, "3"])
+def test_bad_seeds_are_rejected_before_anything_is_written(tmp_path, seed):
+    # numpy raises a bare ValueError for a negative seed deep inside the world builder.
+    with pytest.raises(SimulationError, match="seed"):
+        write_log(tmp_path / "x", route="wall", duration_s=1.0, seed=seed, sensor=TINY)
+    assert not (tmp_path / "x").exists()
+    with pytest.raises(SimulationError, match="seed"):
+        build_route("wall", duration_s=1.0, seed=seed)
+    assert (
+        cli_main(
+            [
+                "simulate",
+                "--route",
+                "wall",
+                "--duration",
+                "1",
+                "--seed",
+                "-1",
+                "--out",
+                str(tmp_path / "y"),
+            ]
+        )
+        == 2
+    )
+
+
 def test_existing_log_is_not_overwritten_without_force(tmp_path):
     out = tmp_path / "log"
     write_log(out, route="wall", duration_s=1.0, seed=1, sensor=TINY)

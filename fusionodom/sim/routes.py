@@ -44,7 +44,14 @@ from fusionodom.sim.scenery import (
 from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory, plan_speed
 from fusionodom.sim.world import Agent, ClutterZone, Scene, WorldBuilder
 
-__all__ = ["RouteOptions", "ROUTE_DESCRIPTIONS", "build_route", "route_names", "check_route_name"]
+__all__ = [
+    "RouteOptions",
+    "ROUTE_DESCRIPTIONS",
+    "build_route",
+    "route_names",
+    "check_route_name",
+    "check_seed",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -90,6 +97,17 @@ def check_route_name(name: str) -> str:
             f"unknown route {name!r}; choose one of {', '.join(route_names())} (--route)"
         )
     return name
+
+
+def check_seed(seed: object, where: str = "seed") -> int:
+    """Return ``seed`` if it is a non-negative integer (numpy seeds must be), else raise.
+
+    Raises:
+        SimulationError: a negative or non-integer seed (``where`` names the option).
+    """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise SimulationError(f"{where} must be a non-negative integer, got {seed!r}")
+    return int(seed)
 
 
 # --------------------------------------------------------------------------- planning
@@ -761,9 +779,10 @@ def build_route(
 
     Raises:
         ConfigError: unknown route name (the message lists the valid ones).
-        SimulationError: non-positive duration.
+        SimulationError: non-positive duration, negative seed.
     """
     check_route_name(name)
+    seed = check_seed(seed)
     if not (isinstance(duration_s, (int, float)) and np.isfinite(duration_s) and duration_s > 0):
         raise SimulationError(
             f"route {name!r}: duration must be a positive number of seconds, got {duration_s!r}"

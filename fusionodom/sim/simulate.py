@@ -33,7 +33,7 @@ from fusionodom.errors import SimulationError
 from fusionodom.geometry import between
 from fusionodom.io import LogWriter, RadarConfig
 from fusionodom.sim.render import ScanRenderer, receiver_back_end, scan_geometry
-from fusionodom.sim.routes import RouteOptions, build_route, check_route_name
+from fusionodom.sim.routes import RouteOptions, build_route, check_route_name, check_seed
 from fusionodom.sim.sensor import SensorConfig, SensorModel
 from fusionodom.sim.world import Scene
 
@@ -177,6 +177,7 @@ def simulate(
     renderer = ScanRenderer(scene, model)
     if not (isinstance(first_scan, int) and 0 <= first_scan):
         raise SimulationError(f"first_scan must be a non-negative integer, got {first_scan!r}")
+    check_seed(seed)
     prev_pose: NDArray[np.float64] | None = None
     if first_scan > 0:
         prev_pose = scene.ego.pose(int(round((first_scan - 1) * sensor.scan_period_us)) * 1e-6)
@@ -391,6 +392,7 @@ def write_log(
     """
     sensor = sensor or SensorConfig()
     check_route_name(route)
+    check_seed(seed)
     _check_duration(duration_s, sensor, f"route {route!r}")
     with LogWriter(Path(out_dir), config=radar_config_for(sensor), force=force) as writer:
         return _write_into(
