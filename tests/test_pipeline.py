@@ -166,3 +166,10 @@ def test_fuser_reading_a_missing_estimator_is_refused():
         Pipeline(estimators={"oracle": Oracle({})}, fuser=fusionodom.create_fuser("none"))
     with pytest.raises(ConfigError, match="doppler"):
         Pipeline.from_config(PipelineConfig(estimators=("correlative",), fuser="softmax"))
+
+
+@pytest.mark.parametrize("n", [0, -1])
+def test_max_scans_must_be_positive(n):
+    pipe = Pipeline.from_config()
+    with pytest.raises(ConfigError, match="max_scans"):
+        pipe.run([], max_scans=n, progress=False)

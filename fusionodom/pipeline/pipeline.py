@@ -21,7 +21,7 @@ from tqdm.auto import tqdm
 
 from fusionodom.core import Estimate, RadarScan
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, LogFormatError
 from fusionodom.estimators.base import Estimator
 from fusionodom.fusers.base import Fuser
 from fusionodom.geometry import compose, inverse
@@ -239,6 +239,11 @@ class Pipeline:
             max_scans: stop after this many scans.
 
         """
+        if max_scans is not None and not (isinstance(max_scans, int) and max_scans >= 1):
+            # 0 or a negative count would otherwise end as "no readable scans".
+            raise ConfigError(
+                f"max_scans (--max-scans) must be a positive integer, got {max_scans!r}"
+            )
         self.reset()
         if isinstance(scans, RadarLog):
             total = len(scans) if max_scans is None else min(max_scans, len(scans))
@@ -299,8 +304,6 @@ class Pipeline:
 
     @staticmethod
     def _log_items(log_: RadarLog, skip_corrupt: bool):
-        from fusionodom.errors import LogFormatError
-
         for i in range(len(log_)):
             try:
                 scan = log_[i]
