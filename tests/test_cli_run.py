@@ -156,3 +156,19 @@ def test_every_command_explains_its_options(capsys):
         assert exc.value.code == 0
         text = capsys.readouterr().out
         assert "usage: fusionodom " + cmd in text
+
+
+@pytest.mark.parametrize("cmd", ["run", "evaluate", "demo"])
+@pytest.mark.parametrize("step", ["0", "-3", "x"])
+def test_bad_step_is_refused_before_any_work(cmd, step, tmp_path, capsys):
+    # MetricsConfig refuses it too, but only after the whole log has been processed.
+    args = {
+        "run": ["run", str(tmp_path / "nolog"), "--out", str(tmp_path / "o")],
+        "evaluate": ["evaluate", "--gt", "a.csv", "--est", "b.csv"],
+        "demo": ["demo", "--out", str(tmp_path / "d")],
+    }[cmd]
+    with pytest.raises(SystemExit) as exc:
+        main([*args, "--step", step])
+    assert exc.value.code == 2
+    assert "--step" in capsys.readouterr().err
+    assert not (tmp_path / "o").exists() and not (tmp_path / "d").exists()

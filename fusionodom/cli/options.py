@@ -7,11 +7,23 @@ import argparse
 __all__ = ["add_step_option", "add_progress_option"]
 
 
+def _positive_int(text: str) -> int:
+    """An argparse type: a positive integer, checked before any work is done."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = 0
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text!r}")
+    return value
+
+
 def add_step_option(p: argparse.ArgumentParser) -> None:
     """``--step K``: a KITTI segment starts every K frames."""
     p.add_argument(
         "--step",
-        type=int,
+        # Checked here: MetricsConfig would only refuse it after the whole log has run.
+        type=_positive_int,
         default=1,
         metavar="K",
         help="KITTI metric: start a segment every K frames (default 1, as Masking-by-Moving; "
