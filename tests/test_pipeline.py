@@ -173,3 +173,17 @@ def test_max_scans_must_be_positive(n):
     pipe = Pipeline.from_config()
     with pytest.raises(ConfigError, match="max_scans"):
         pipe.run([], max_scans=n, progress=False)
+
+
+@pytest.mark.parametrize(
+    ("cfg", "owner"),
+    [
+        ({"fuser": "kalman", "fuser_options": {"accel_noise": 5}}, "kalman"),
+        ({"fuser_options": {"tx_support": 3}}, "softmax"),
+        ({"estimator_options": {"doppler": {"tx_support_m": 3}}}, "doppler"),
+    ],
+)
+def test_option_of_the_wrong_type_is_a_config_error(cfg, owner):
+    # A JSON number where a tuple is expected raised a bare TypeError while validating.
+    with pytest.raises(ConfigError, match=owner):
+        Pipeline.from_config(cfg)

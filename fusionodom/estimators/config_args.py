@@ -22,7 +22,8 @@ def resolve_config(cls: type[C], config: C | None, overrides: dict[str, Any], ow
     """``config`` (or the defaults of ``cls``) with ``overrides`` applied.
 
     Raises:
-        ConfigError: ``config`` is not a ``cls``, or an override is not a field of ``cls``.
+        ConfigError: ``config`` is not a ``cls``, an override is not a field of ``cls``,
+            or an override's value has the wrong type.
     """
     if config is not None and not isinstance(config, cls):
         raise ConfigError(f"{owner}: config must be a {cls.__name__}, got {type(config).__name__}")
@@ -33,6 +34,16 @@ def resolve_config(cls: type[C], config: C | None, overrides: dict[str, Any], ow
             f"{owner}: unknown option(s) {', '.join(unknown)}; valid options are "
             f"{', '.join(sorted(names))}"
         )
-    if config is None:
-        return cls(**overrides)
-    return dataclasses.replace(config, **overrides) if overrides else config  # type: ignore[type-var]
+    try:
+        if config is None:
+            return cls(**overrides)
+        return dataclasses.replace(config, **overrides) if overrides else config  # type: ignore[type-var]
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        # A value of the wrong type (e.g. a number where a pair is expected) from a JSON
+        # config: validation code unpacking it fails before it can name the option.
+        raise ConfigError(
+            f"{owner}: an option has a value of the wrong type ({exc}); "
+            f"options given: {dict(overrides)}"
+        ) from exc

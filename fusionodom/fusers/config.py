@@ -22,7 +22,8 @@ def build_config(cls: type[C], config: C | None, options: Mapping[str, Any], fus
 
     Raises:
         ConfigError: an option that is not a field of ``cls`` (the message lists the
-            valid ones), or a config object of the wrong type.
+            valid ones), an option value of the wrong type, or a config object of the
+            wrong type.
 
     """
     names = [f.name for f in dataclasses.fields(cls)]  # type: ignore[arg-type]
@@ -31,10 +32,20 @@ def build_config(cls: type[C], config: C | None, options: Mapping[str, Any], fus
         raise ConfigError(
             f"unknown option(s) {unknown} for fuser {fuser!r}; valid options: {', '.join(names)}"
         )
-    if config is None:
-        return cls(**options)
-    if not isinstance(config, cls):
+    if config is not None and not isinstance(config, cls):
         raise ConfigError(
             f"fuser {fuser!r} needs a {cls.__name__} as config, got {type(config).__name__}"
         )
-    return dataclasses.replace(config, **options)  # type: ignore[type-var]
+    try:
+        if config is None:
+            return cls(**options)
+        return dataclasses.replace(config, **options)  # type: ignore[type-var]
+    except ConfigError:
+        raise
+    except (TypeError, ValueError) as exc:
+        # A value of the wrong type (e.g. a number where a tuple is expected) from a
+        # JSON config: validation code unpacking it fails before it can name the option.
+        raise ConfigError(
+            f"fuser {fuser!r}: an option has a value of the wrong type ({exc}); "
+            f"options given: {dict(options)}"
+        ) from exc
