@@ -53,25 +53,14 @@ def test_run_writes_odometry_metrics_and_plots(small_log, tmp_path, capsys):
     # A second run refuses to overwrite, and --force allows it.
     assert main(["run", str(small_log), "--out", str(out), "--no-progress"]) == 2
     assert "--force" in capsys.readouterr().err
-    assert (
-        main(
-            [
-                "run",
-                str(small_log),
-                "--out",
-                str(out),
-                "--no-progress",
-                "--force",
-                "--estimators",
-                "doppler",
-                "--fuser",
-                "none",
-                "--no-plots",
-            ]
-        )
-        == 2
-    )
-    assert "source" in capsys.readouterr().err  # none needs to be told which estimator
+    # The single-estimator baseline needs no option: 'none' passes the one estimator through.
+    base = ["run", str(small_log), "--out", str(out), "--no-progress", "--force", "--no-plots"]
+    assert main([*base, "--estimators", "doppler", "--fuser", "none"]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["config"]["fuser_options"] == {"source": "doppler"}
+    # With two estimators, 'none' passes its configured source (default correlative).
+    assert main([*base, "--estimators", "doppler,correlative", "--fuser", "none"]) == 0
+    assert json.loads((out / "run.json").read_text())["config"]["fuser_options"] == {}
 
 
 @pytest.mark.parametrize("est", ["correlative", "doppler"])

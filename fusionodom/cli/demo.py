@@ -125,7 +125,7 @@ def _simulate(args: argparse.Namespace, out: Path) -> Path:
 
 
 def _plots(out: Path, log: RadarLog, results: list[MethodResult]) -> list[Path]:
-    gt = ground_truth_trajectory(log) if log.has_ground_truth else None
+    gt = ground_truth_trajectory(log)
     files = [
         plot_trajectories(
             out / "trajectory.png",
@@ -166,7 +166,8 @@ def _run(args: argparse.Namespace) -> int:
     results = compare(log, DEMO_METHODS, progress=not args.no_progress, step=args.step)
     t_all = time.perf_counter() - t0
     table = format_table(results)
-    gt_len = ground_truth_trajectory(log).path_length_m if log.has_ground_truth else float("nan")
+    gt = ground_truth_trajectory(log)
+    gt_len = gt.path_length_m if gt is not None else float("nan")
     header = (
         f"log {log_dir}: {len(log)} scans, {gt_len:.0f} m of ground truth "
         f"(simulated in {t_sim:.0f} s; total {t_all:.0f} s)"

@@ -43,7 +43,9 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--fuser",
         default=None,
         metavar="NAME",
-        help=f"fuser (default: softmax; registered: {', '.join(list_fusers()) or 'none'})",
+        help=f"fuser (default: softmax; registered: {', '.join(list_fusers()) or 'none'}); "
+        "'none' passes the estimator through when only one is given (e.g. "
+        "--estimators doppler --fuser none)",
     )
     p.add_argument(
         "--config",
@@ -77,7 +79,14 @@ def build_config(args: argparse.Namespace) -> PipelineConfig:
         if "estimators" in over:  # options for estimators no longer used would be an error
             names = [e.strip() for e in over["estimators"].split(",") if e.strip()]
             d["estimator_options"] = {k: v for k, v in d["estimator_options"].items() if k in names}
+        if over.get("fuser", d["fuser"]) != d["fuser"]:
+            d["fuser_options"] = {}  # options of the config file's fuser do not apply
         cfg = PipelineConfig.from_dict({**d, **over})
+    # The baseline "one estimator, no fusion" needs no further option.
+    if cfg.fuser == "none" and "source" not in cfg.fuser_options and len(cfg.estimators) == 1:
+        cfg = PipelineConfig.from_dict(
+            {**cfg.to_dict(), "fuser_options": {"source": cfg.estimators[0]}}
+        )
     return cfg
 
 

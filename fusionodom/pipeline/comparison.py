@@ -4,7 +4,9 @@ Methods that share an estimator (say ``correlative`` under the softmax, Kalman a
 pose-graph fusers) see the very same estimates: the first pipeline that needs an
 estimator runs it and records its answers, later ones replay them. So a comparison
 costs one pass of each estimator plus one cheap pass per fuser, and differences
-between rows come from the fusers alone.
+between rows come from the fusers alone. The recorded estimates (correlation volumes
+included, about 0.5 MB a scan pair at the defaults) stay in memory for the whole
+comparison: meant for demo- and benchmark-sized logs, not hour-long drives.
 """
 
 from __future__ import annotations
@@ -72,7 +74,7 @@ def compare(
     """
     stores: dict[tuple[str, str], dict] = {}
     instances: dict[tuple[str, str], _Recorded] = {}
-    gt = ground_truth_trajectory(log) if log.has_ground_truth else None
+    gt = ground_truth_trajectory(log)
     results = []
     for label, cfg in methods.items():
         ests = {}

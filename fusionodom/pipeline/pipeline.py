@@ -230,7 +230,9 @@ class Pipeline:
 
         Streams: only the previous and the current scan are held in memory. In a log,
         corrupt scans are skipped (logged, listed in ``Trajectory.skipped``) and bridged
-        on the motion prior, so the output keeps every listed timestamp.
+        on the motion prior, so the output keeps every listed timestamp from the first
+        readable scan on (unreadable scans before it have nothing to bridge from and are
+        only listed).
 
         Args:
             scans: a :class:`~fusionodom.io.RadarLog` or an iterable of scans.

@@ -87,8 +87,8 @@ class Trajectory:
 
     @property
     def path_length_m(self) -> float:
-        """Length of the integrated path (m)."""
-        return float(np.sum(np.hypot(self.relative[:, 0], self.relative[:, 1])))
+        """Length of the path (m); pairs without a pose (NaN) count as 0."""
+        return float(np.nansum(np.hypot(self.relative[:, 0], self.relative[:, 1])))
 
     def to_csv(self, path: str | Path) -> Path:
         """Write Oxford-format odometry (same timestamps as the scans)."""
@@ -156,12 +156,20 @@ def align_relative(
     )
 
 
-def ground_truth_trajectory(log: RadarLog) -> Trajectory:
-    """The log's ground-truth relative poses as a trajectory (NaN rows where missing)."""
+def ground_truth_trajectory(log: RadarLog) -> Trajectory | None:
+    """The log's ground-truth relative poses as a trajectory (NaN rows where missing).
+
+    Returns ``None`` when the log has no ground truth, or none of it joins two
+    consecutive scans, so callers have one test for "can this log be scored".
+    """
+    if not log.has_ground_truth:
+        return None
     n = len(log)
     rel = np.full((max(n - 1, 0), 3), np.nan)
     for i in range(1, n):
         g = log.gt_relative(i)
         if g is not None:
             rel[i - 1] = g
+    if not np.isfinite(rel).any():
+        return None
     return Trajectory(timestamps=log.timestamps.copy(), relative=rel, name="ground truth")

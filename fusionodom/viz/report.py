@@ -47,8 +47,8 @@ def write_report(
     out.mkdir(parents=True, exist_ok=True)
     files = [trajectory.to_csv(out / "odometry.csv")]
     metrics = None
-    gt = ground_truth_trajectory(log) if log.has_ground_truth else None
-    if gt is not None and np.isfinite(gt.relative).any():
+    gt = ground_truth_trajectory(log)
+    if gt is not None:
         metrics = evaluate(gt, trajectory, step=step)
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         files.append(out / "metrics.json")
