@@ -5,8 +5,8 @@ pose-graph fusers) see the very same estimates: the first pipeline that needs an
 estimator runs it and records its answers, later ones replay them. So a comparison
 costs one pass of each estimator plus one cheap pass per fuser, and differences
 between rows come from the fusers alone. The recorded estimates (correlation volumes
-included, about 0.5 MB a scan pair at the defaults) stay in memory for the whole
-comparison: meant for demo- and benchmark-sized logs, not hour-long drives.
+included, about 30 kB a scan pair at the defaults) stay in memory for the whole
+comparison: fine for demo- and benchmark-sized logs, about 0.4 GB for an hour.
 """
 
 from __future__ import annotations
