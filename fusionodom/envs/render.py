@@ -29,7 +29,7 @@ def _pixels(poses: NDArray[np.float64], geometry: CartesianGeometry) -> NDArray[
     col = geometry.centre + poses[:, 1] / geometry.resolution
     pts = np.stack([col, row], axis=-1) * 16.0
     # Far-away points would overflow int32 in cv2; they are off-image anyway.
-    pts = np.clip(pts, -2**24, 2**24)
+    pts = np.clip(pts, -(2**24), 2**24)
     return np.rint(pts).astype(np.int32).reshape(-1, 1, 2)
 
 
@@ -60,8 +60,10 @@ def render_frame(
     to_current = inverse(np.asarray(anchor, dtype=np.float64))
     thickness = max(1, geometry.size // 256)
     # Ground truth first and wider, so the agent's line stays visible on top of it.
-    for poses, colour, width in ((ground_truth, GT_COLOUR, 3 * thickness),
-                                 (agent, AGENT_COLOUR, thickness)):
+    for poses, colour, width in (
+        (ground_truth, GT_COLOUR, 3 * thickness),
+        (agent, AGENT_COLOUR, thickness),
+    ):
         if poses is None:
             continue
         p = np.asarray(poses, dtype=np.float64).reshape(-1, 3)
@@ -69,12 +71,34 @@ def render_frame(
             continue
         pts = _pixels(compose(to_current, p), geometry)
         if pts.shape[0] >= 2:
-            cv2.polylines(frame, [pts], isClosed=False, color=colour, thickness=width,
-                          lineType=cv2.LINE_AA, shift=4)
-        cv2.circle(frame, tuple(int(v) for v in pts[-1, 0]), 2 * thickness * 16, colour,
-                   thickness, cv2.LINE_AA, shift=4)
+            cv2.polylines(
+                frame,
+                [pts],
+                isClosed=False,
+                color=colour,
+                thickness=width,
+                lineType=cv2.LINE_AA,
+                shift=4,
+            )
+        cv2.circle(
+            frame,
+            tuple(int(v) for v in pts[-1, 0]),
+            2 * thickness * 16,
+            colour,
+            thickness,
+            cv2.LINE_AA,
+            shift=4,
+        )
     if text:
         scale = max(0.3, geometry.size / 800.0)
-        cv2.putText(frame, text, (4, int(14 * scale / 0.4)), cv2.FONT_HERSHEY_SIMPLEX, scale,
-                    (255, 255, 255), 1, cv2.LINE_AA)
+        cv2.putText(
+            frame,
+            text,
+            (4, int(14 * scale / 0.4)),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            scale,
+            (255, 255, 255),
+            1,
+            cv2.LINE_AA,
+        )
     return frame

@@ -103,7 +103,9 @@ class RadarReplayEnv(gymnasium.Env):
         render_size: int = 512,
     ) -> None:
         self.obs_config = ObservationConfig(
-            forms=observation, dtype=dtype, cartesian_size=cartesian_size,
+            forms=observation,
+            dtype=dtype,
+            cartesian_size=cartesian_size,
             cartesian_resolution=cartesian_resolution,
         )
         if reward is None:
@@ -112,8 +114,9 @@ class RadarReplayEnv(gymnasium.Env):
             try:
                 reward = RewardConfig(**reward)
             except TypeError as exc:
-                raise ConfigError(f"reward: {exc}; fields are translation_weight, "
-                                  "rotation_weight, norm") from None
+                raise ConfigError(
+                    f"reward: {exc}; fields are translation_weight, rotation_weight, norm"
+                ) from None
         elif not isinstance(reward, RewardConfig):
             raise ConfigError(f"reward must be a RewardConfig, a mapping or None, got {reward!r}")
         self.reward_config = reward
@@ -354,8 +357,8 @@ class RadarReplayEnv(gymnasium.Env):
             if gt is None:
                 extra["reward_reason"] = (
                     f"{log.path} has no ground truth (gt/radar_odometry.csv), so the reward is 0"
-                    if not log.has_ground_truth else
-                    f"{log.path} has no ground-truth pose of scan {k} in scan "
+                    if not log.has_ground_truth
+                    else f"{log.path} has no ground-truth pose of scan {k} in scan "
                     f"{self._prev_idx}'s frame, so the reward is 0"
                 )
             else:
@@ -379,7 +382,8 @@ class RadarReplayEnv(gymnasium.Env):
         if not terminated:
             self._prev_idx, self._idx = k, nxt
         truncated = (
-            not terminated and self.max_episode_steps is not None
+            not terminated
+            and self.max_episode_steps is not None
             and self._step >= self.max_episode_steps
         )
         if terminated or truncated:

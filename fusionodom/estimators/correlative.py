@@ -41,8 +41,8 @@ from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
+from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError, EstimatorError
-from fusionodom.estimators.config_args import resolve_config
 from fusionodom.estimators.correlation import (
     MatcherSettings,
     ScanFeatures,

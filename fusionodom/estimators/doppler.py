@@ -36,8 +36,8 @@ import numpy as np
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import gaussian_grid
+from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.config_args import resolve_config
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.estimators.velocity import (
     FitSettings,

@@ -40,8 +40,8 @@ from scipy.stats import chi2
 
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError, EstimatorError
-from fusionodom.fusers.config import build_config
 from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD, observed_mask, usable_estimates
 from fusionodom.fusers.twist import exp_jacobian, log_jacobian
 from fusionodom.geometry import exp, log
@@ -175,7 +175,7 @@ class KalmanFuser:
         return tuple(self.config.estimators or ())
 
     def __init__(self, *, config: KalmanConfig | None = None, **options: Any) -> None:
-        self.config = build_config(KalmanConfig, config, options, self.name)
+        self.config = resolve_config(KalmanConfig, config, options, f"fuser {self.name!r}")
         self.reset()
 
     @property

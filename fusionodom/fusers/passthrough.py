@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from typing import Any
 
 from fusionodom.core import Estimate, invalid_estimate
+from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
-from fusionodom.fusers.config import build_config
 from fusionodom.registry import register_fuser
 
 __all__ = ["PassthroughConfig", "PassthroughFuser"]
@@ -49,7 +49,7 @@ class PassthroughFuser:
         return (self.config.source,)
 
     def __init__(self, *, config: PassthroughConfig | None = None, **options: Any) -> None:
-        self.config = build_config(PassthroughConfig, config, options, self.name)
+        self.config = resolve_config(PassthroughConfig, config, options, f"fuser {self.name!r}")
 
     def reset(self) -> None:
         """Nothing to forget: the fuser is stateless."""

@@ -43,8 +43,8 @@ from numpy.typing import NDArray
 
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError, EstimatorError
-from fusionodom.fusers.config import build_config
 from fusionodom.fusers.selection import observed_mask, usable_estimates
 from fusionodom.geometry import exp, log
 from fusionodom.registry import register_fuser
@@ -219,7 +219,7 @@ class PoseGraphFuser:
         return tuple(self.config.estimators or ())
 
     def __init__(self, *, config: PoseGraphConfig | None = None, **options: Any) -> None:
-        self.config = build_config(PoseGraphConfig, config, options, self.name)
+        self.config = resolve_config(PoseGraphConfig, config, options, f"fuser {self.name!r}")
         self.reset()
 
     def reset(self) -> None:

@@ -46,8 +46,8 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, invalid_estimate
 from fusionodom.core import softmax as softmax_fn
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
-from fusionodom.fusers.config import build_config
 from fusionodom.registry import register_fuser
 
 __all__ = [
@@ -169,7 +169,7 @@ class SoftmaxFuser:
         return (self.config.scan_matcher, self.config.velocity)
 
     def __init__(self, *, config: SoftmaxConfig | None = None, **options: Any) -> None:
-        self.config = build_config(SoftmaxConfig, config, options, self.name)
+        self.config = resolve_config(SoftmaxConfig, config, options, f"fuser {self.name!r}")
 
     def reset(self) -> None:
         """Nothing to forget: the filter is stateless."""
