@@ -11,7 +11,7 @@ hedge / tree crown  random foliage scatterers (0.01 m² each, ~25 per m² in the
 trunk               isotropic 3 m², opaque 0.4 m square
 lamp post / pole    isotropic 3–10 m²
 sign                flat plate: 1 m² diffuse, specular ×30 facing the road
-kerb                faint diffuse line (0.02 m² per metre) facing the road
+kerb                faint diffuse line (0.01 m² per metre) facing the road
 fence               two-sided mesh (0.05 m² per metre) with 1 m² posts every 2.5 m
 car                 metal box 4.6 × 1.85 m (1 m² per metre, specular ×20, opaque,
                     front/back faces give 2r ghosts) plus corner and wheel scatterers
@@ -19,6 +19,8 @@ car                 metal box 4.6 × 1.85 m (1 m² per metre, specular ×20, opa
 """
 
 from __future__ import annotations
+
+from collections.abc import Callable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -176,24 +178,52 @@ def add_hedge(
 
 def add_kerb(
     b: WorldBuilder,
-    path: Path,
-    s_start: float,
-    s_end: float,
+    p0: ArrayLike,
+    p1: ArrayLike,
     *,
-    offset_m: float,
-    rcs_per_m: float = 0.02,
+    facing: ArrayLike,
+    rng: np.random.Generator,
+    rcs_per_m: float = 0.01,
     spacing_m: float = 0.15,
-) -> None:
-    """A kerb line at lateral ``offset_m`` along ``path``, facing the road."""
-    n = max(1, int((s_end - s_start) / spacing_m))
-    s = s_start + (np.arange(n) + b.rng.uniform(0, 1, n)) * (s_end - s_start) / n
-    p = path.offset_pose(s, offset_m)
-    psi = p[:, 2]
-    right = np.stack([-np.sin(psi), np.cos(psi)], axis=1)
-    normal = -right if offset_m > 0 else right  # towards the road centre
+    to_world: Callable[[NDArray[np.float64]], NDArray[np.float64]] | None = None,
+    keep: Callable[[NDArray[np.float64]], bool] | None = None,
+) -> bool:
+    """A straight kerb from ``p0`` to ``p1``: a faint line of diffuse samples facing the road.
+
+    One sample per ``spacing_m`` (jittered uniformly within its slot) with exponential
+    RCS of mean ``rcs_per_m · spacing_m``, no specular lobe, not opaque.
+
+    Args:
+        b: the builder (it draws the samples' phases).
+        p0: start of the kerb line (m, in the frame of ``to_world``).
+        p1: its end.
+        facing: unit normal (world frame) pointing from the kerb towards the road.
+        rng: the generator of the sample positions and RCS — a street's own, so a
+            street looks the same however much else is generated around it.
+        rcs_per_m: mean RCS per metre of kerb (m²/m).
+        spacing_m: distance between samples (m).
+        to_world: maps ``(N, 2)`` points of the frame of ``p0``/``p1`` to the world
+            (identity when ``None``).
+        keep: called with every ~20th sample point (frame of ``p0``); when it returns
+            False the kerb is left out (and no RCS is drawn).
+
+    Returns:
+        Whether the kerb was added.
+    """
+    a = np.asarray(p0, dtype=np.float64)
+    e = np.asarray(p1, dtype=np.float64)
+    m = int(float(np.hypot(*(e - a))) / spacing_m)
+    t = (np.arange(m) + rng.uniform(0, 1, m)) / max(m, 1)
+    pts = a[None, :] + t[:, None] * (e - a)[None, :]
+    if keep is not None and not keep(pts[:: max(1, m // 20)]):
+        return False
     b.add_points(
-        p[:, :2], rcs_per_m * spacing_m * b.rng.exponential(1.0, n), normal=normal, specular=0.0
+        pts if to_world is None else to_world(pts),
+        rcs_per_m * spacing_m * rng.exponential(1.0, m),
+        normal=np.asarray(facing, dtype=np.float64),
+        specular=0.0,
     )
+    return True
 
 
 def add_fence(

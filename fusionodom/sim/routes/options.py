@@ -1,0 +1,68 @@
+"""Names, options and argument checks shared by every route."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from fusionodom.errors import ConfigError, SimulationError
+from fusionodom.sim.scenery import CAR_LENGTH_M
+
+__all__ = ["ROUTE_DESCRIPTIONS", "RouteOptions", "check_route_name", "check_seed", "route_names"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class RouteOptions:
+    """Knobs shared by all routes.
+
+    Attributes:
+        chase_car: include the chase car.
+        chase_gap_m: distance from the chase car's centre to the ego radar (m).
+        traffic: multiplier on each section's rate of oncoming / overtaking cars.
+        ghosts: add multipath mirror ghosts of strong scatterers.
+    """
+
+    chase_car: bool = True
+    chase_gap_m: float = 14.0
+    traffic: float = 1.0
+    ghosts: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.chase_gap_m > CAR_LENGTH_M:
+            raise ConfigError(f"chase_gap_m must exceed a car length ({CAR_LENGTH_M} m)")
+        if not self.traffic >= 0:
+            raise ConfigError(f"traffic must be >= 0, got {self.traffic}")
+
+
+ROUTE_DESCRIPTIONS: dict[str, str] = {
+    "wall": "car park: 10 mph towards a building facade, U-turn, away again (laps)",
+    "tunnel": "long straight rural lane between continuous hedges; speed varies 5-16 m/s",
+    "campus": "feature-rich street grid: buildings, poles, signs, trees, parked cars, traffic",
+    "mixed": "campus, rural link, tunnel of trees, link, wall car park (~30/45/25 % of time)",
+}
+
+
+def route_names() -> tuple[str, ...]:
+    """The valid route names."""
+    return tuple(ROUTE_DESCRIPTIONS)
+
+
+def check_route_name(name: str) -> str:
+    """Return ``name`` if it is a route, else raise :class:`ConfigError` listing them."""
+    if name not in ROUTE_DESCRIPTIONS:
+        raise ConfigError(
+            f"unknown route {name!r}; choose one of {', '.join(route_names())} (--route)"
+        )
+    return name
+
+
+def check_seed(seed: object, where: str = "seed") -> int:
+    """Return ``seed`` if it is a non-negative integer (numpy seeds must be), else raise.
+
+    Raises:
+        SimulationError: a negative or non-integer seed (``where`` names the option).
+    """
+    if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise SimulationError(f"{where} must be a non-negative integer, got {seed!r}")
+    return int(seed)
