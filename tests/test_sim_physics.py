@@ -13,9 +13,10 @@ import pytest
 
 from fusionodom.radar.zigzag import pair_shifts
 from fusionodom.sim import Scene, SensorConfig, simulate
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.scenery import car_body
 from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory
-from fusionodom.sim.world import Agent, ClutterZone, WorldBuilder
+from fusionodom.sim.world import Agent, ClutterZone
 
 BETA = 0.049
 CFG = SensorConfig(num_azimuths=200, num_bins=1024)  # 1.8° rows, 4.38 cm bins, 45 m
@@ -254,7 +255,7 @@ def test_wall_hides_a_reflector_behind_it():
 
 
 def test_foliage_attenuates_two_way_by_its_depth():
-    from fusionodom.sim.world import FOLIAGE  # noqa: F401  (documented material)
+    from fusionodom.sim.scatterers import FOLIAGE  # noqa: F401  (documented material)
 
     def level(depth: float) -> float:
         b = WorldBuilder(np.random.default_rng(8))
@@ -449,3 +450,30 @@ def test_chase_car_double_bounce_ghost_at_twice_the_range():
     # σ_ego / 4πr² below the direct return: 22 dB at 10 m (speckle of the face: ±8 dB).
     expected = -22.0 - 20 * np.log10(face / 10.0)
     assert (ghost - direct) / CFG.counts_per_db == pytest.approx(expected, abs=8.0)
+
+
+def test_world_built_directly_answers_range_queries_like_brute_force():
+    """A World made with its constructor indexes itself (no private fields to fill in)."""
+    rng = np.random.default_rng(4)
+    b = WorldBuilder(rng)
+    b.add_points(rng.uniform(-300.0, 300.0, (2000, 2)), 1.0)
+    for _ in range(40):
+        p0 = rng.uniform(-300.0, 300.0, 2)
+        b.add_segment(p0, p0 + rng.uniform(-20.0, 20.0, 2))
+    from fusionodom.sim import World
+
+    world = World(scatterers=b.scatterers(), segments=b.segments(), foliage=b.foliage())
+    centre, radius = np.array([17.0, -42.0]), 120.0
+    # The tile query is a superset of the disc, and returns each scatterer once.
+    idx = world.query(centre, radius)
+    assert np.unique(idx).size == idx.size
+    d = np.hypot(*(world.scatterers.xy - centre).T)
+    assert set(np.flatnonzero(d <= radius)) <= set(idx.tolist())
+    assert np.all(d[idx] <= radius + 32.0 * np.sqrt(2.0))  # no tile farther than a diagonal
+    # Segments: exactly those whose bounding disc meets the query disc.
+    seg = world.segments
+    mid = 0.5 * (seg.p0 + seg.p1)
+    half = 0.5 * np.hypot(*(seg.p1 - seg.p0).T)
+    expect = np.flatnonzero(np.hypot(*(mid - centre).T) <= radius + half)
+    np.testing.assert_array_equal(world.segments_near(centre, radius), expect)
+    assert world.leaves_near(centre, radius).size == 0  # no leaves in this world

@@ -16,6 +16,7 @@ Typical use::
     write_log("logs/mixed_1", route="mixed", duration_s=90, seed=1)
 """
 
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.routes import (
     ROUTE_DESCRIPTIONS,
     RouteOptions,
@@ -37,7 +38,7 @@ from fusionodom.sim.simulate import (
     write_scene_log,
 )
 from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory, plan_speed
-from fusionodom.sim.world import Agent, ClutterZone, Scene, World, WorldBuilder
+from fusionodom.sim.world import Agent, ClutterZone, Scene, World
 
 __all__ = [
     "DEFAULT_START_US",

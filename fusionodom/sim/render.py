@@ -37,8 +37,9 @@ import scipy.fft as sfft
 from numpy.typing import NDArray
 
 from fusionodom.sim.occlusion import OcclusionBuffer, build_occlusion
+from fusionodom.sim.scatterers import Scatterers
 from fusionodom.sim.sensor import SensorModel
-from fusionodom.sim.world import Scatterers, Scene, World
+from fusionodom.sim.world import Scene, World
 
 __all__ = ["ScanGeometry", "ScanRenderer", "receiver_back_end", "render_scan", "scan_geometry"]
 

@@ -25,8 +25,9 @@ from collections.abc import Callable
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.scatterers import Scatterers, Segments
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import Scatterers, Segments, WorldBuilder
 
 __all__ = [
     "add_building",

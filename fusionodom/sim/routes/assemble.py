@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from fusionodom.errors import SimulationError
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import (
     A_LAT,
@@ -16,7 +17,7 @@ from fusionodom.sim.routes.plan import (
 )
 from fusionodom.sim.scenery import CAR_LENGTH_M, CAR_WIDTH_M, car_body
 from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory, plan_speed
-from fusionodom.sim.world import Agent, ClutterZone, Scene, WorldBuilder
+from fusionodom.sim.world import Agent, ClutterZone, Scene
 
 __all__ = ["assemble"]
 

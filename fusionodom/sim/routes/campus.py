@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import ROUTE_SALT, Plan, TrafficSpec, tangent_length
@@ -30,7 +31,7 @@ from fusionodom.sim.scenery import (
     add_tree,
 )
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import Scene, WorldBuilder
+from fusionodom.sim.world import Scene
 
 __all__ = ["PITCH_M", "TURN_RADIUS_M", "build_campus", "campus_section"]
 

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.routes.plan import Plan, TrafficSpec
 from fusionodom.sim.scenery import add_fence, add_pole, add_tree
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import WorldBuilder
 
 __all__ = ["link_section"]
 

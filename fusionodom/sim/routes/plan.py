@@ -16,8 +16,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import ClutterZone, WorldBuilder
+from fusionodom.sim.world import ClutterZone
 
 __all__ = [
     "A_LAT",

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import (
@@ -16,7 +17,7 @@ from fusionodom.sim.routes.plan import (
 )
 from fusionodom.sim.scenery import add_hedge
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import Scene, WorldBuilder
+from fusionodom.sim.world import Scene
 
 __all__ = ["build_tunnel", "tunnel_section"]
 

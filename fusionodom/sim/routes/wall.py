@@ -5,12 +5,13 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from fusionodom.sim.builder import WorldBuilder
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import RAMP_M, ROUTE_SALT, Plan
 from fusionodom.sim.scenery import add_building, add_car, add_pole, add_tree
 from fusionodom.sim.trajectory import Path
-from fusionodom.sim.world import Scene, WorldBuilder
+from fusionodom.sim.world import Scene
 
 __all__ = ["WALL_SPEED_MPS", "build_wall", "wall_section"]
 
