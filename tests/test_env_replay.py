@@ -15,7 +15,7 @@ from fusionodom.envs import (
     RadarReplayEnv,
     RewardConfig,
 )
-from fusionodom.envs.render import AGENT_COLOUR, GT_COLOUR
+from fusionodom.envs.frame import AGENT_COLOUR, GT_COLOUR
 from fusionodom.errors import ConfigError, FusionOdomError, LogFormatError
 from fusionodom.geometry import compose, integrate
 from fusionodom.io import LogWriter, RadarConfig

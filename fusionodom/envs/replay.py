@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.core import RadarScan
 from fusionodom.envs.action import action_scale, action_space, decode_action, encode_pose
 from fusionodom.envs.observation import ObservationConfig, ScanShape, observation_space, observe
-from fusionodom.envs.render import render_frame
+from fusionodom.envs.frame import render_frame
 from fusionodom.envs.reward import RewardConfig, pose_error, reward_of
 from fusionodom.envs.track import EpisodeTrack
 from fusionodom.errors import ConfigError, LogFormatError

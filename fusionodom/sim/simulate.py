@@ -32,8 +32,9 @@ from fusionodom.core import RadarScan
 from fusionodom.errors import SimulationError
 from fusionodom.geometry import between
 from fusionodom.io import LogWriter, RadarConfig
-from fusionodom.sim.render import ScanRenderer, receiver_back_end, scan_geometry
+from fusionodom.sim.gather import scan_geometry
 from fusionodom.sim.routes import RouteOptions, build_route, check_route_name, check_seed
+from fusionodom.sim.scan_renderer import ScanRenderer, receiver_back_end
 from fusionodom.sim.sensor import SensorConfig, SensorModel
 from fusionodom.sim.world import Scene
 
