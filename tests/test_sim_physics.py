@@ -14,8 +14,8 @@ import pytest
 from fusionodom.radar.zigzag import pair_shifts
 from fusionodom.sim import Scene, SensorConfig, simulate
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion
 from fusionodom.sim.scenery import car_body
-from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory
 from fusionodom.sim.world import Agent, ClutterZone
 
 BETA = 0.049
@@ -24,13 +24,13 @@ BIN = CFG.bin_size_m
 QUIET = (ClutterZone(s_start=-np.inf, cnr_db_at_10m=-60.0),)  # receiver noise only
 
 
-def straight_ego(speed: float) -> Trajectory:
+def straight_ego(speed: float) -> VehicleMotion:
     """Driving along +x from the origin at a constant speed (m/s)."""
-    path = Path.from_curvature([0.0], [0.0], s0=-200.0, s1=800.0)
-    return Trajectory(path=path, profile=SpeedProfile.constant(speed))
+    path = RoadPath.from_curvature([0.0], [0.0], s0=-200.0, s1=800.0)
+    return VehicleMotion(path=path, profile=SpeedProfile.constant(speed))
 
 
-def first_scan(builder: WorldBuilder, ego: Trajectory, agents=(), cfg=CFG, seed=0, k=0):
+def first_scan(builder: WorldBuilder, ego: VehicleMotion, agents=(), cfg=CFG, seed=0, k=0):
     scene = Scene(
         name="test",
         world=builder.build(),
@@ -201,7 +201,7 @@ def test_chase_car_at_ego_speed_shows_no_zigzag_while_static_targets_do():
     sc, seg = car_body(np.random.default_rng(5))
     chase = Agent(
         name="chase",
-        trajectory=Trajectory(path=ego.path, profile=ego.profile.shifted(-15.0)),
+        trajectory=VehicleMotion(path=ego.path, profile=ego.profile.shifted(-15.0)),
         scatterers=sc,
         segments=seg,
         radius_m=2.5,
@@ -433,7 +433,7 @@ def test_chase_car_double_bounce_ghost_at_twice_the_range():
     sc, seg = car_body(np.random.default_rng(15))
     chase = Agent(
         name="chase",
-        trajectory=Trajectory(path=ego.path, profile=ego.profile.shifted(-12.0)),
+        trajectory=VehicleMotion(path=ego.path, profile=ego.profile.shifted(-12.0)),
         scatterers=sc,
         segments=seg,
         radius_m=2.5,

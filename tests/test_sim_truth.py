@@ -14,7 +14,7 @@ from fusionodom.sim import (
     simulate,
     write_scene_log,
 )
-from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory
+from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion
 
 TINY = SensorConfig(num_azimuths=64, num_bins=256, bin_size_m=0.4)
 
@@ -22,7 +22,7 @@ TINY = SensorConfig(num_azimuths=64, num_bins=256, bin_size_m=0.4)
 # ------------------------------------------------------------------ paths and speeds
 def test_constant_curvature_path_is_a_circle():
     r = 25.0
-    path = Path.from_curvature([0.0], [1.0 / r], s0=-10.0, s1=200.0, ds=0.3)
+    path = RoadPath.from_curvature([0.0], [1.0 / r], s0=-10.0, s1=200.0, ds=0.3)
     s = np.linspace(-10.0, 200.0, 97)
     p = path.pose(s)
     th = s / r  # right turn: heading grows clockwise, the centre is at (0, r)
@@ -33,7 +33,7 @@ def test_constant_curvature_path_is_a_circle():
 
 def test_clothoid_path_matches_fine_numerical_integration():
     ks, kk = [0.0, 20.0, 40.0, 60.0], [0.0, 0.05, 0.05, -0.02]
-    path = Path.from_curvature(ks, kk, s0=0.0, s1=80.0, ds=0.25, start_pose=(3.0, -2.0, 0.4))
+    path = RoadPath.from_curvature(ks, kk, s0=0.0, s1=80.0, ds=0.25, start_pose=(3.0, -2.0, 0.4))
     # Reference: RK4 on ψ' = κ(s), x' = cos ψ, y' = sin ψ with the same per-arc curvature.
     h = 0.25 / 64
     x, y, psi = 3.0, -2.0, 0.4
@@ -89,7 +89,7 @@ def test_speed_planner_respects_limits_accelerations_and_stops():
 
 
 def test_body_velocity_is_the_derivative_of_the_pose():
-    path = Path.from_curvature([0.0, 30.0, 50.0], [0.0, 0.04, -0.03], s0=-50.0, s1=400.0)
+    path = RoadPath.from_curvature([0.0, 30.0, 50.0], [0.0, 0.04, -0.03], s0=-50.0, s1=400.0)
     prof = SpeedProfile.from_speed_knots([0.0, 5.0, 15.0], [3.0, 12.0, 6.0])
     for offset, backwards in ((0.0, False), (3.5, False), (3.5, True)):
         p = (
@@ -97,7 +97,7 @@ def test_body_velocity_is_the_derivative_of_the_pose():
             if not backwards
             else SpeedProfile(t=prof.t, s=300.0 - prof.s, v=-prof.v, a=-prof.a)
         )
-        traj = Trajectory(path=path, profile=p, offset_m=offset, backwards=backwards)
+        traj = VehicleMotion(path=path, profile=p, offset_m=offset, backwards=backwards)
         t = np.linspace(0.5, 14.5, 9)
         h = 1e-5
         d = (traj.pose(t + h) - traj.pose(t - h)) / (2 * h)

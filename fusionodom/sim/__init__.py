@@ -17,6 +17,7 @@ Typical use::
 """
 
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion, plan_speed
 from fusionodom.sim.routes import (
     ROUTE_DESCRIPTIONS,
     RouteOptions,
@@ -37,7 +38,6 @@ from fusionodom.sim.simulate import (
     write_log,
     write_scene_log,
 )
-from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory, plan_speed
 from fusionodom.sim.world import Agent, ClutterZone, Scene, World
 
 __all__ = [
@@ -45,7 +45,7 @@ __all__ = [
     "ROUTE_DESCRIPTIONS",
     "Agent",
     "ClutterZone",
-    "Path",
+    "RoadPath",
     "RouteOptions",
     "ScanTruth",
     "Scene",
@@ -54,7 +54,7 @@ __all__ = [
     "SimulatedScan",
     "SimulationSummary",
     "SpeedProfile",
-    "Trajectory",
+    "VehicleMotion",
     "World",
     "WorldBuilder",
     "build_route",

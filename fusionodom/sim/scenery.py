@@ -26,8 +26,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.scatterers import Scatterers, Segments
-from fusionodom.sim.trajectory import Path
 
 __all__ = [
     "add_building",
@@ -134,7 +134,7 @@ def add_tree(
 
 def add_hedge(
     b: WorldBuilder,
-    path: Path,
+    path: RoadPath,
     s_start: float,
     s_end: float,
     *,

@@ -9,7 +9,7 @@ assembles a :class:`World` piece by piece.
 * :class:`World` holds the static scatterers, segments and foliage, indexed so each
   scan looks only at what is within range.
 * **Agents** (:class:`Agent`) carry their own scatterers and segments in their body
-  frame and move along a :class:`~fusionodom.sim.trajectory.Trajectory`.
+  frame and move along a :class:`~fusionodom.sim.motion.VehicleMotion`.
 * A :class:`Scene` is a world, the ego trajectory, the agents and the ground clutter.
 """
 
@@ -21,8 +21,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.errors import SimulationError
+from fusionodom.sim.motion import VehicleMotion
 from fusionodom.sim.scatterers import FoliageEdges, FoliageMedium, Scatterers, Segments
-from fusionodom.sim.trajectory import Trajectory
 
 __all__ = ["Agent", "ClutterZone", "Scene", "World"]
 
@@ -42,7 +42,7 @@ class Agent:
     """
 
     name: str
-    trajectory: Trajectory
+    trajectory: VehicleMotion
     scatterers: Scatterers
     segments: Segments
     radius_m: float
@@ -237,7 +237,7 @@ class Scene:
 
     name: str
     world: World
-    ego: Trajectory
+    ego: VehicleMotion
     agents: tuple[Agent, ...] = ()
     clutter: tuple[ClutterZone, ...] = (ClutterZone(s_start=-np.inf, cnr_db_at_10m=10.0),)
     duration_s: float = 10.0

@@ -6,6 +6,7 @@ import numpy as np
 
 from fusionodom.errors import SimulationError
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion, plan_speed
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import (
     A_LAT,
@@ -16,7 +17,6 @@ from fusionodom.sim.routes.plan import (
     Plan,
 )
 from fusionodom.sim.scenery import CAR_LENGTH_M, CAR_WIDTH_M, car_body
-from fusionodom.sim.trajectory import Path, SpeedProfile, Trajectory, plan_speed
 from fusionodom.sim.world import Agent, ClutterZone, Scene
 
 __all__ = ["assemble"]
@@ -36,7 +36,7 @@ def assemble(name: str, plan: Plan, seed: int, duration_s: float, options: Route
         SimulationError: the plan is too short for ``duration_s`` (a bug guard).
     """
     s_end = plan.s
-    path = Path.from_curvature(
+    path = RoadPath.from_curvature(
         plan.knots_s + [s_end + POST_ROLL_M],
         plan.knots_k + [0.0],
         s0=-PRE_ROLL_M,
@@ -58,7 +58,7 @@ def assemble(name: str, plan: Plan, seed: int, duration_s: float, options: Route
         raise SimulationError(  # the plan is sized generously; this is a bug guard
             f"route {name!r}: planned drive lasts {profile.end_time:.0f} s < {duration_s} s"
         )
-    ego = Trajectory(path=path, profile=profile)
+    ego = VehicleMotion(path=path, profile=profile)
     s_reach = float(profile.s_at(duration_s)) + 250.0
     rng = np.random.default_rng([seed, WORLD_SALT])
     b = WorldBuilder(rng)
@@ -84,7 +84,7 @@ _AGENT_MARGIN_M = 200.0
 
 def _car_agent(
     name: str,
-    traj: Trajectory,
+    traj: VehicleMotion,
     rng: np.random.Generator,
     window_t: tuple[float, float] = (-np.inf, np.inf),
 ) -> Agent:
@@ -103,7 +103,7 @@ def _car_agent(
 
 def _traffic(
     plan: Plan,
-    path: Path,
+    path: RoadPath,
     ego: SpeedProfile,
     duration_s: float,
     options: RouteOptions,
@@ -113,7 +113,7 @@ def _traffic(
     if options.chase_car:
         agents.append(
             _car_agent(
-                "chase", Trajectory(path=path, profile=ego.shifted(-options.chase_gap_m)), rng
+                "chase", VehicleMotion(path=path, profile=ego.shifted(-options.chase_gap_m)), rng
             )
         )
     t = np.arange(0.0, duration_s, 0.05)
@@ -139,7 +139,7 @@ def _traffic(
             agents.append(
                 _car_agent(
                     "oncoming",
-                    Trajectory(path=path, profile=prof, offset_m=lane, backwards=True),
+                    VehicleMotion(path=path, profile=prof, offset_m=lane, backwards=True),
                     rng,
                     window_t,
                 )
@@ -155,7 +155,10 @@ def _traffic(
             window_t = ((s0 - _AGENT_MARGIN_M - s_at_0) / v, (s1 + _AGENT_MARGIN_M - s_at_0) / v)
             agents.append(
                 _car_agent(
-                    "overtaking", Trajectory(path=path, profile=prof, offset_m=lane), rng, window_t
+                    "overtaking",
+                    VehicleMotion(path=path, profile=prof, offset_m=lane),
+                    rng,
+                    window_t,
                 )
             )
     return agents

@@ -17,6 +17,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import ROUTE_SALT, Plan, TrafficSpec, tangent_length
@@ -30,7 +31,6 @@ from fusionodom.sim.scenery import (
     add_sign,
     add_tree,
 )
-from fusionodom.sim.trajectory import Path
 from fusionodom.sim.world import Scene
 
 __all__ = ["PITCH_M", "TURN_RADIUS_M", "build_campus", "campus_section"]
@@ -142,7 +142,7 @@ def campus_section(
     vec_x = {0: 1, 1: 0, 2: -1, 3: 0}
     exit_i = 1 + sum(vec_x[d] for d in dirs) - int(exit_turn) if monotone_east else None
 
-    def scenery(b: WorldBuilder, path: Path, lo: float, hi: float) -> None:
+    def scenery(b: WorldBuilder, path: RoadPath, lo: float, hi: float) -> None:
         _campus_scenery(
             b, path, box, grid_seed, max(lo, s_begin - 150.0), min(hi, s_end), max_i=exit_i
         )
@@ -151,7 +151,13 @@ def campus_section(
 
 
 def _campus_scenery(
-    b: WorldBuilder, path: Path, box: int, seed: int, lo: float, hi: float, max_i: int | None = None
+    b: WorldBuilder,
+    path: RoadPath,
+    box: int,
+    seed: int,
+    lo: float,
+    hi: float,
+    max_i: int | None = None,
 ) -> None:
     """Blocks of buildings, street furniture and parked cars near the driven streets.
 

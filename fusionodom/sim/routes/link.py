@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.routes.plan import Plan, TrafficSpec
 from fusionodom.sim.scenery import add_fence, add_pole, add_tree
-from fusionodom.sim.trajectory import Path
 
 __all__ = ["link_section"]
 
@@ -37,7 +37,7 @@ def link_section(plan: Plan, rng: np.random.Generator, length: float) -> None:
     )
     seed = int(rng.integers(0, 2**31))
 
-    def scenery(b: WorldBuilder, path: Path, lo: float, hi: float) -> None:
+    def scenery(b: WorldBuilder, path: RoadPath, lo: float, hi: float) -> None:
         r = np.random.default_rng(seed)
         a, e = max(s0, lo), min(s1, hi)
         if e <= a:

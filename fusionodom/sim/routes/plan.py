@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from fusionodom.sim.builder import WorldBuilder
-from fusionodom.sim.trajectory import Path
+from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.world import ClutterZone
 
 __all__ = [
@@ -50,7 +50,7 @@ TRAFFIC_SALT = 5
 WORLD_SALT = 99
 
 #: Adds a section's objects to the world between arc lengths ``lo`` and ``hi`` (m).
-Scenery = Callable[[WorldBuilder, Path, float, float], None]
+Scenery = Callable[[WorldBuilder, RoadPath, float, float], None]
 
 
 @dataclass(frozen=True, kw_only=True)

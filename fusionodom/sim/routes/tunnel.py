@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import (
@@ -16,7 +17,6 @@ from fusionodom.sim.routes.plan import (
     TrafficSpec,
 )
 from fusionodom.sim.scenery import add_hedge
-from fusionodom.sim.trajectory import Path
 from fusionodom.sim.world import Scene
 
 __all__ = ["build_tunnel", "tunnel_section"]
@@ -71,7 +71,7 @@ def tunnel_section(
     )
     h0, h1 = s0 - hedge_before_m, s1 + hedge_after_m
 
-    def scenery(b: WorldBuilder, path: Path, lo: float, hi: float) -> None:
+    def scenery(b: WorldBuilder, path: RoadPath, lo: float, hi: float) -> None:
         a, e = max(h0, lo), min(h1, hi)
         if e <= a:
             return

@@ -6,11 +6,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import RAMP_M, ROUTE_SALT, Plan
 from fusionodom.sim.scenery import add_building, add_car, add_pole, add_tree
-from fusionodom.sim.trajectory import Path
 from fusionodom.sim.world import Scene
 
 __all__ = ["WALL_SPEED_MPS", "build_wall", "wall_section"]
@@ -41,7 +41,7 @@ def wall_section(plan: Plan, rng: np.random.Generator, length: float) -> None:
     plan.section("wall", s0, s1, cnr_db_at_10m=12.0)  # a private car park: no traffic
     seed = int(rng.integers(0, 2**31))
 
-    def scenery(b: WorldBuilder, path: Path, lo: float, hi: float) -> None:
+    def scenery(b: WorldBuilder, path: RoadPath, lo: float, hi: float) -> None:
         r = np.random.default_rng(seed)
         o = path.pose(s0)
         c, s = np.cos(o[2]), np.sin(o[2])

@@ -2,14 +2,14 @@
 
 Geometry and timing are kept apart, as a driver's route and his right foot are:
 
-* A :class:`Path` is a curve parametrised by arc length ``s`` (m), made of circular
+* A :class:`RoadPath` is a curve parametrised by arc length ``s`` (m), made of circular
   arcs of equal length ``ds``, each with its own constant curvature ``κ`` (1/m). Its
   heading obeys ``ψ' = κ`` and its position ``p' = (cos ψ, sin ψ)`` exactly inside each
-  arc, so :meth:`Path.pose` is exact at any ``s`` (not an interpolation).
+  arc, so :meth:`RoadPath.pose` is exact at any ``s`` (not an interpolation).
 * A :class:`SpeedProfile` gives the arc-length position ``s(t)`` of a vehicle along a
   path as a piecewise-constant-acceleration motion: knots ``(t_k, s_k, v_k, a_k)`` with
   ``s(t) = s_k + v_k τ + a_k τ² / 2`` and ``v(t) = v_k + a_k τ``, ``τ = t − t_k``.
-* A :class:`Trajectory` is a path followed with a profile, optionally at a lateral
+* A :class:`VehicleMotion` is a path followed with a profile, optionally at a lateral
   offset ``d`` (m, to the right of the path) and facing backwards (oncoming traffic).
 
 Frames follow ``docs/conventions.md``: world and body frames are x forward / y right,
@@ -28,7 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.errors import SimulationError
 from fusionodom.geometry import wrap_angle
 
-__all__ = ["Path", "SpeedProfile", "Trajectory", "arc_displacement", "plan_speed"]
+__all__ = ["RoadPath", "SpeedProfile", "VehicleMotion", "arc_displacement", "plan_speed"]
 
 
 def arc_displacement(
@@ -49,7 +49,7 @@ def arc_displacement(
 
 
 @dataclass(frozen=True, eq=False)
-class Path:
+class RoadPath:
     """A planar curve of equal-length circular arcs.
 
     Attributes:
@@ -78,7 +78,7 @@ class Path:
         s1: float,
         ds: float = 0.25,
         start_pose: ArrayLike = (0.0, 0.0, 0.0),
-    ) -> Path:
+    ) -> RoadPath:
         """Build a path from a piecewise-linear curvature profile ``κ(s)``.
 
         Each arc takes the profile's value at its midpoint (the mean of a linear profile
@@ -326,7 +326,7 @@ def plan_speed(
 
 
 @dataclass(frozen=True, eq=False)
-class Trajectory:
+class VehicleMotion:
     """A vehicle following a path with a speed profile.
 
     Attributes:
@@ -337,7 +337,7 @@ class Trajectory:
             its profile then has negative speeds.
     """
 
-    path: Path
+    path: RoadPath
     profile: SpeedProfile
     offset_m: float = 0.0
     backwards: bool = False
