@@ -155,13 +155,26 @@ def test_bad_masks_raise():
         CorrelativeEstimator(mask=3)
 
 
-def test_previous_scan_features_are_reused():
+def test_previous_scan_features_are_reused(monkeypatch):
+    import fusionodom.estimators.correlative as correlative_module
+
+    computed = []
+    original = correlative_module.scan_features
+
+    def counting(img, settings):
+        computed.append(float(img.sum()))
+        return original(img, settings)
+
+    monkeypatch.setattr(correlative_module, "scan_features", counting)
     sc = rich_scene(12)
     scans = [render_scan(sc, (1.0 * k, 0, 0), t0=T0 + 250_000 * k, seed=k) for k in range(3)]
     est = CorrelativeEstimator(cart_resolution_m=0.25)
-    est.estimate(scans[0], scans[1])
+    first = est.estimate(scans[0], scans[1])
     est.estimate(scans[1], scans[2])
-    assert est._cache.misses == 3 and est._cache.hits == 1
+    assert len(computed) == 3  # scan 1's features are computed once for both pairs
+    # Reusing them gives what a fresh estimator computes from scratch.
+    fresh = CorrelativeEstimator(cart_resolution_m=0.25).estimate(scans[0], scans[1])
+    np.testing.assert_array_equal(first.mean, fresh.mean)
 
 
 def test_config_errors():

@@ -211,7 +211,16 @@ def test_every_chirp_convention_through_a_log(tmp_path, conv):
     assert fit.valid and np.abs(fit.v - v).max() < 0.05
 
 
-def test_velocity_is_cached_per_scan():
+def test_velocity_is_cached_per_scan(monkeypatch):
+    import fusionodom.estimators.doppler as doppler_module
+
+    fitted = []
+
+    def counting(scan, config):
+        fitted.append(scan.timestamp)
+        return scan_velocity(scan, config)
+
+    monkeypatch.setattr(doppler_module, "scan_velocity", counting)
     est = DopplerEstimator()
     sc = scene(34)
     scans = [
@@ -228,7 +237,9 @@ def test_velocity_is_cached_per_scan():
     ]
     est.estimate(scans[0], scans[1])
     est.estimate(scans[1], scans[2])
-    assert est._cache.misses == 3 and est._cache.hits == 1
+    # Scan 1 is fitted once although both pairs use it.
+    assert sorted(fitted) == [s.timestamp for s in scans]
+    assert est.velocity(scans[2]) is est.velocity(scans[2])
 
 
 def test_config_errors():

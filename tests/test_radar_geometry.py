@@ -51,15 +51,20 @@ def test_single_reflector_lands_on_its_pixel(x, y):
 
 
 def test_remap_table_is_cached():
+    """The same polar and output geometry give the very same (read-only) table."""
     from fusionodom.radar.cartesian import remap_table
 
-    kw = _blank(64, 64)
-    scan = RadarScan(power=np.zeros((64, 64), np.uint8), **kw)
     geo = CartesianGeometry(32, 0.5)
-    remap_table.cache_clear()
-    polar_to_cartesian(scan.power_float, scan, geo)
-    polar_to_cartesian(scan.power_float, scan, geo)
-    assert remap_table.cache_info().hits == 1
+    az = np.linspace(0.0, 2 * np.pi, 64, endpoint=False).tobytes()
+    a = remap_table(geo, az, 64, 0.5, 0.0)
+    b = remap_table(geo, az, 64, 0.5, 0.0)
+    assert a[0] is b[0] and a[1] is b[1]
+    assert not a[0].flags.writeable
+    other = remap_table(geo, az, 64, 0.25, 0.0)  # another bin size: another table
+    assert other[0] is not a[0]
+    # Bin centres of 0.25 m bins sit at twice the fractional index of 0.5 m bins.
+    inside = (a[0] >= 0) & (other[0] >= 0)
+    np.testing.assert_allclose(other[0][inside] + 0.5, 2 * (a[0][inside] + 0.5), rtol=1e-5)
 
 
 def test_doppler_split_channels():

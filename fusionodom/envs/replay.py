@@ -17,7 +17,6 @@ description, in Gymnasium's documentation style, is ``docs/environment.md``.
 from __future__ import annotations
 
 import os
-from collections import OrderedDict
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any, SupportsFloat
@@ -27,9 +26,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.core import RadarScan
+from fusionodom.core.lru import LRUCache
 from fusionodom.envs.action import action_scale, action_space, decode_action, encode_pose
-from fusionodom.envs.observation import ObservationConfig, ScanShape, observation_space, observe
 from fusionodom.envs.frame import render_frame
+from fusionodom.envs.observation import ObservationConfig, ScanShape, observation_space, observe
 from fusionodom.envs.reward import RewardConfig, pose_error, reward_of
 from fusionodom.envs.track import EpisodeTrack
 from fusionodom.errors import ConfigError, LogFormatError
@@ -139,7 +139,7 @@ class RadarReplayEnv(gymnasium.Env):
         if not (isinstance(render_size, int) and render_size >= 16):
             raise ConfigError(f"render_size must be an integer >= 16, got {render_size!r}")
 
-        self._cache: OrderedDict[tuple[int, int], RadarScan] = OrderedDict()
+        self._cache: LRUCache[tuple[int, int], RadarScan] = LRUCache(_CACHE_SCANS)
         self._idx: int | None = None  # index of the current scan (the latest observation)
         self._needs_reset = True
         self.logs = self._open_logs(logs)
@@ -209,16 +209,7 @@ class RadarReplayEnv(gymnasium.Env):
 
     # ---------------------------------------------------------------- reading
     def _read(self, log_i: int, idx: int) -> RadarScan:
-        key = (log_i, idx)
-        scan = self._cache.get(key)
-        if scan is None:
-            scan = self.logs[log_i][idx]
-            self._cache[key] = scan
-            while len(self._cache) > _CACHE_SCANS:
-                self._cache.popitem(last=False)
-        else:
-            self._cache.move_to_end(key)
-        return scan
+        return self._cache.get((log_i, idx), lambda: self.logs[log_i][idx])
 
     def _next_readable(self, log_i: int, start: int) -> tuple[int | None, list[tuple[int, str]]]:
         """The first readable scan index ``>= start`` and the corrupt ones passed over."""

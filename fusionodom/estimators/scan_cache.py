@@ -9,12 +9,11 @@ object while its entry lives.
 
 from __future__ import annotations
 
-from collections import OrderedDict
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError
+from fusionodom.core.lru import LRUCache
 
 __all__ = ["ScanCache"]
 
@@ -22,36 +21,37 @@ V = TypeVar("V")
 
 
 class ScanCache(Generic[V]):
-    """LRU cache ``scan → value`` of at most ``maxsize`` entries (0 disables caching)."""
+    """LRU cache ``scan → value`` of at most ``maxsize`` entries (0 disables caching).
+
+    Raises:
+        ConfigError: ``maxsize`` is not a non-negative integer.
+    """
 
     def __init__(self, maxsize: int) -> None:
-        if not (isinstance(maxsize, int) and maxsize >= 0):
-            raise ConfigError(f"cache size must be a non-negative integer, got {maxsize!r}")
+        self._lru: LRUCache[tuple[int, int], tuple[RadarScan, V]] = LRUCache(maxsize)
         self.maxsize = maxsize
-        self._entries: OrderedDict[tuple[int, int], tuple[RadarScan, V]] = OrderedDict()
-        self.hits = 0
-        self.misses = 0
+
+    @property
+    def hits(self) -> int:
+        """Lookups answered from the cache so far."""
+        return self._lru.hits
+
+    @property
+    def misses(self) -> int:
+        """Lookups that had to compute."""
+        return self._lru.misses
 
     def get(self, scan: RadarScan, compute: Callable[[RadarScan], V]) -> V:
         """The cached value for ``scan``, computing (and storing) it on a miss."""
-        key = (id(scan), int(scan.timestamp))
-        entry = self._entries.get(key)
-        if entry is not None and entry[0] is scan:
-            self._entries.move_to_end(key)
-            self.hits += 1
-            return entry[1]
-        self.misses += 1
-        value = compute(scan)
-        if self.maxsize > 0:
-            self._entries[key] = (scan, value)
-            self._entries.move_to_end(key)
-            while len(self._entries) > self.maxsize:
-                self._entries.popitem(last=False)
-        return value
+        return self._lru.get(
+            (id(scan), int(scan.timestamp)),
+            lambda: (scan, compute(scan)),
+            valid=lambda entry: entry[0] is scan,
+        )[1]
 
     def clear(self) -> None:
         """Drop every entry."""
-        self._entries.clear()
+        self._lru.clear()
 
     def __len__(self) -> int:
-        return len(self._entries)
+        return len(self._lru)

@@ -16,13 +16,13 @@ bilinear sampling), written afresh. Azimuth interpolation wraps around the seam.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
 
 import cv2
 import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
+from fusionodom.core.lru import LRUCache
 from fusionodom.errors import ConfigError
 
 __all__ = ["CartesianGeometry", "polar_to_cartesian", "polar_rows_to_cartesian", "remap_table"]
@@ -71,7 +71,10 @@ class CartesianGeometry:
         return cls(size=size, resolution=2.0 * max_range_m / size)
 
 
-@lru_cache(maxsize=32)
+#: The most recent remap tables, one per polar geometry and output geometry.
+_REMAP_TABLES: LRUCache[tuple, tuple[NDArray[np.float32], NDArray[np.float32]]] = LRUCache(32)
+
+
 def remap_table(
     geometry: CartesianGeometry,
     azimuths_key: bytes,
@@ -82,8 +85,21 @@ def remap_table(
     """``cv2.remap`` maps (column = bin, row = azimuth) for one polar geometry, cached.
 
     The polar image is padded with one wrapped row at each end, so row indices here are
-    shifted by one.
+    shifted by one. The same arguments return the same (read-only) arrays.
     """
+    key = (geometry, azimuths_key, num_bins, bin_size_m, range_offset_m)
+    return _REMAP_TABLES.get(
+        key, lambda: _remap_table(geometry, azimuths_key, num_bins, bin_size_m, range_offset_m)
+    )
+
+
+def _remap_table(
+    geometry: CartesianGeometry,
+    azimuths_key: bytes,
+    num_bins: int,
+    bin_size_m: float,
+    range_offset_m: float,
+) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
     az = np.frombuffer(azimuths_key, dtype=np.float64)
     c = geometry.coords()
     x = -c[:, None] * np.ones((1, geometry.size))  # row → forward coordinate (up = +x)
@@ -98,7 +114,10 @@ def remap_table(
     v = np.mod(v, az.size)
     # Pixels beyond the last bin map outside the image and are filled with 0.
     u = np.where(u > num_bins - 0.5, -10.0, u)
-    return u.astype(np.float32), (v + 1.0).astype(np.float32)
+    mx, my = u.astype(np.float32), (v + 1.0).astype(np.float32)
+    mx.flags.writeable = False  # shared by every caller with this geometry
+    my.flags.writeable = False
+    return mx, my
 
 
 def polar_to_cartesian(
