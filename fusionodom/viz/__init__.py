@@ -1,5 +1,5 @@
-"""Plots (matplotlib, written as PNG): trajectories, forward-motion signals, scans."""
+"""Plots (matplotlib, written as PNG): trajectories and forward-motion signals."""
 
-from fusionodom.viz.plots import plot_forward_signal, plot_scan, plot_trajectories
+from fusionodom.viz.plots import plot_forward_signal, plot_trajectories
 
-__all__ = ["plot_forward_signal", "plot_scan", "plot_trajectories"]
+__all__ = ["plot_forward_signal", "plot_trajectories"]

@@ -5,7 +5,6 @@
   +y, to the right, is drawn to the right).
 - :func:`plot_forward_signal`: forward motion t_x per frame for each estimator and the
   fused result against ground truth (the paper's Figures 4 and 5).
-- :func:`plot_scan`: one scan in Cartesian form.
 """
 
 from __future__ import annotations
@@ -20,11 +19,9 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
-from fusionodom.core import RadarScan  # noqa: E402
 from fusionodom.pipeline import Trajectory  # noqa: E402
-from fusionodom.radar import CartesianGeometry, polar_to_cartesian  # noqa: E402
 
-__all__ = ["plot_trajectories", "plot_forward_signal", "plot_scan"]
+__all__ = ["plot_trajectories", "plot_forward_signal"]
 
 
 def plot_trajectories(
@@ -84,30 +81,6 @@ def plot_forward_signal(
         ax.legend(loc="upper right", fontsize=8)
     axes[-1, 0].set_xlabel("time (s)")
     axes[0, 0].set_title(title)
-    return _save(fig, path)
-
-
-def plot_scan(
-    path: str | Path,
-    scan: RadarScan,
-    geometry: CartesianGeometry | None = None,
-    title: str | None = None,
-) -> Path:
-    """One scan in Cartesian form, forward up the page."""
-    geo = geometry or CartesianGeometry.fit_range(512, min(scan.max_range_m, 100.0))
-    img = polar_to_cartesian(scan.power_float, scan, geo)
-    fig, ax = plt.subplots(figsize=(6, 6))
-    e = geo.half_extent_m
-    ax.imshow(
-        img,
-        cmap="magma",
-        extent=(-e, e, -e, e),
-        vmin=0,
-        vmax=max(float(np.percentile(img, 99.8)), 1e-3),
-    )
-    ax.set_xlabel("y, right (m)")
-    ax.set_ylabel("x, forward (m)")
-    ax.set_title(title or f"scan {scan.timestamp}")
     return _save(fig, path)
 
 
