@@ -167,14 +167,19 @@ def test_squared_reward_and_action_scale(log_dir):
     assert r == pytest.approx(-(e[0] ** 2 + e[1] ** 2) - 100.0 * e[2] ** 2, abs=1e-12)
 
 
-def test_truncation_by_constructor_and_time_limit(log_dir):
-    env = RadarReplayEnv(logs=log_dir, max_episode_steps=2)
+def test_truncation_by_time_limit_as_gymnasium_does(log_dir):
+    # The environment itself only terminates, at the end of the log (N scans: N steps).
+    env = RadarReplayEnv(logs=log_dir)
+    n = len(env.logs[0])
     out = run_episode(env, lambda info: np.zeros(3), options={"start": 0})
-    assert [(t, u) for _, _, t, u, _ in out] == [(False, False), (False, True)]
+    assert [(t, u) for _, _, t, u, _ in out] == [(False, False)] * (n - 1) + [(True, False)]
+    # make(..., max_episode_steps=n) wraps it in TimeLimit: truncated after n steps.
     wrapped = gymnasium.make(ENV_ID, logs=[log_dir], max_episode_steps=3)
-    assert isinstance(wrapped, gymnasium.wrappers.TimeLimit) or "TimeLimit" in str(wrapped)
+    assert wrapped.spec.max_episode_steps == 3
     out = run_episode(wrapped, lambda info: np.zeros(3), options={"start": 0})
-    assert len(out) == 3 and out[-1][3] is True and out[-1][2] is False
+    assert [(t, u) for _, _, t, u, _ in out] == [(False, False)] * 2 + [(False, True)]
+    with pytest.raises(TypeError, match="max_episode_steps"):
+        RadarReplayEnv(logs=log_dir, max_episode_steps=2)  # no second, hand-written limit
 
 
 def test_seeded_resets_are_deterministic(tmp_path, scan_factory):
@@ -267,7 +272,7 @@ def test_construction_refuses_bad_logs(tmp_path, scan_factory):
     RadarReplayEnv(logs=[plain], observation="polar")  # fine without Doppler forms
     for kwargs in ({"observation": "sonar"}, {"dtype": "float16"}, {"reward": {"w": 1}},
                    {"render_mode": "human"}, {"max_translation_m": 0.0},
-                   {"max_episode_steps": 0}, {"cartesian_size": 1}):
+                   {"cartesian_size": 1}):
         with pytest.raises(ConfigError):
             RadarReplayEnv(logs=[a], **kwargs)
 

@@ -10,7 +10,11 @@ next one::
     ...
     step(a_{N−1})  → obs(scan N−1) again, r = −err(a_{N−1}, T_{N−2,N−1}), terminated
 
-where ``a_k`` is the agent's (normalised) pose of scan k in scan k−1's frame. The full
+where ``a_k`` is the agent's (normalised) pose of scan k in scan k−1's frame. The
+environment itself only ever *terminates* (at the end of a log); episodes are
+*truncated* the Gymnasium way, by a ``TimeLimit`` wrapper:
+``gymnasium.make("fusionodom/RadarReplay-v0", logs=..., max_episode_steps=n)`` or
+``gymnasium.wrappers.TimeLimit(RadarReplayEnv(...), max_episode_steps=n)``. The full
 description, in Gymnasium's documentation style, is ``docs/environment.md``.
 """
 
@@ -65,9 +69,6 @@ class RadarReplayEnv(gymnasium.Env):
             or ``None`` for the defaults.
         max_translation_m: translation per scan (m) that a normalised action of 1 means.
         max_rotation_rad: rotation per scan (rad) that a normalised action of 1 means.
-        max_episode_steps: truncate episodes after this many steps (``None``: run to the
-            end of the log). ``gymnasium.make(..., max_episode_steps=n)`` adds a
-            ``TimeLimit`` wrapper instead; both give ``truncated=True``.
         random_start: when ``reset`` is not given ``options["start"]``, draw the start
             scan from ``self.np_random`` (else start at scan 0).
         scan_in_info: put the current :class:`~fusionodom.core.RadarScan` in
@@ -96,7 +97,6 @@ class RadarReplayEnv(gymnasium.Env):
         reward: RewardConfig | Mapping[str, Any] | None = None,
         max_translation_m: float = 10.0,
         max_rotation_rad: float = np.pi / 4,
-        max_episode_steps: int | None = None,
         random_start: bool = True,
         scan_in_info: bool = True,
         render_mode: str | None = None,
@@ -121,13 +121,6 @@ class RadarReplayEnv(gymnasium.Env):
             raise ConfigError(f"reward must be a RewardConfig, a mapping or None, got {reward!r}")
         self.reward_config = reward
         self._scale = action_scale(max_translation_m, max_rotation_rad)
-        if max_episode_steps is not None and not (
-            isinstance(max_episode_steps, (int, np.integer)) and max_episode_steps >= 1
-        ):
-            raise ConfigError(
-                f"max_episode_steps must be an integer >= 1 or None, got {max_episode_steps!r}"
-            )
-        self.max_episode_steps = None if max_episode_steps is None else int(max_episode_steps)
         self.random_start = bool(random_start)
         self.scan_in_info = bool(scan_in_info)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -372,17 +365,12 @@ class RadarReplayEnv(gymnasium.Env):
         terminated = nxt is None
         if not terminated:
             self._prev_idx, self._idx = k, nxt
-        truncated = (
-            not terminated
-            and self.max_episode_steps is not None
-            and self._step >= self.max_episode_steps
-        )
-        if terminated or truncated:
+        if terminated:
             self._needs_reset = True
         obs = self._observe()
         info = self._info(skipped)
         info.update(extra)
-        return obs, float(reward), bool(terminated), bool(truncated), info
+        return obs, float(reward), bool(terminated), False, info
 
     # --------------------------------------------------------------- helpers
     def _dt(self) -> float:
