@@ -63,3 +63,50 @@ def test_bad_arguments_give_clear_errors(tmp_path, capsys):
     )
     assert "num_azimuths (--azimuths)" in capsys.readouterr().err
     assert not (tmp_path / "x").exists()
+
+
+def _parser():
+    import argparse
+
+    from fusionodom.cli import simulate, splits
+
+    p = argparse.ArgumentParser()
+    sub = p.add_subparsers()
+    simulate.register(sub)
+    splits.register(sub)
+    return p, sub
+
+
+def test_sensor_and_split_options_come_from_the_dataclasses(capsys):
+    import pytest
+
+    from fusionodom.cli.fields import field_docs
+    from fusionodom.cli.simulate import SENSOR_OPTIONS, sensor_from_args
+    from fusionodom.sim import SensorConfig
+    from fusionodom.sim.splits import SplitRecipe
+
+    p, sub = _parser()
+    args = p.parse_args(["simulate", "--route", "wall", "--duration", "1", "--out", "x"])
+    assert sensor_from_args(args) == SensorConfig()  # every default is the dataclass's
+    args = p.parse_args(["simulate", "--route", "wall", "--duration", "1", "--out", "x",
+                         "--beta", "0.05", "--chirp", "odd_up", "--bins", "512"])
+    assert sensor_from_args(args) == SensorConfig(doppler_beta_s=0.05, chirp="odd_up",
+                                                  num_bins=512)
+    helps = {a.dest: a.help for a in sub.choices["simulate"]._actions}
+    docs = field_docs(SensorConfig)
+    for opt in SENSOR_OPTIONS:
+        assert helps[opt.field].startswith(docs[opt.field].rstrip(".").replace("``", "")[:30])
+        assert helps[opt.field].endswith(f"(default {getattr(SensorConfig(), opt.field):g})"
+                                         if isinstance(getattr(SensorConfig(), opt.field), float)
+                                         else f"(default {getattr(SensorConfig(), opt.field)})")
+    with pytest.raises(SystemExit):  # choices come from the sensor's own list
+        p.parse_args(["simulate", "--route", "wall", "--duration", "1", "--out", "x",
+                      "--chirp", "sideways"])
+    assert "invalid choice" in capsys.readouterr().err
+    from fusionodom.cli.splits import _recipe
+
+    args = p.parse_args(["make-splits", "--out", "x"])
+    assert _recipe(args) == SplitRecipe()
+    args = p.parse_args(["make-splits", "--out", "x", "--val-minutes", "4", "--seed-base", "7"])
+    r = _recipe(args)
+    assert (r.val.minutes, r.seed_base, r.train.minutes) == (4.0, 7, SplitRecipe().train.minutes)

@@ -6,6 +6,7 @@ import argparse
 
 from tqdm import tqdm
 
+from fusionodom.cli.fields import FieldOption, add_field_options, field_values
 from fusionodom.sim import (
     ROUTE_DESCRIPTIONS,
     RouteOptions,
@@ -13,67 +14,32 @@ from fusionodom.sim import (
     check_route_name,
     write_log,
 )
+from fusionodom.sim.sensor import BYTE10_MODES, PARITIES
 
-__all__ = ["register", "add_sensor_arguments", "sensor_from_args"]
+__all__ = ["SENSOR_OPTIONS", "add_sensor_arguments", "register", "sensor_from_args"]
+
+
+#: The sensor settings on the command line (shared with make-splits); help and defaults
+#: come from :class:`SensorConfig`.
+SENSOR_OPTIONS = (
+    FieldOption(field="num_azimuths", flag="--azimuths", metavar="A"),
+    FieldOption(field="num_bins", flag="--bins", metavar="B"),
+    FieldOption(field="bin_size_m", flag="--bin-size", metavar="M"),
+    FieldOption(field="doppler_beta_s", flag="--beta", metavar="S"),
+    FieldOption(field="chirp", flag="--chirp", metavar="PARITY", choices=PARITIES),
+    FieldOption(field="byte10", flag="--byte10", metavar="MODE", choices=BYTE10_MODES),
+)
+_ROUTE_OPTIONS = (FieldOption(field="traffic", flag="--traffic", metavar="X"),)
 
 
 def add_sensor_arguments(p: argparse.ArgumentParser) -> None:
     """Options that size and configure the simulated radar (shared with make-splits)."""
-    d = SensorConfig()
-    g = p.add_argument_group("sensor")
-    g.add_argument(
-        "--azimuths",
-        type=int,
-        default=d.num_azimuths,
-        metavar="A",
-        help=f"azimuth rows per scan, even (default {d.num_azimuths})",
-    )
-    g.add_argument(
-        "--bins",
-        type=int,
-        default=d.num_bins,
-        metavar="B",
-        help=f"range bins per row (default {d.num_bins})",
-    )
-    g.add_argument(
-        "--bin-size",
-        type=float,
-        default=d.bin_size_m,
-        metavar="M",
-        help=f"range-bin size in metres (default {d.bin_size_m})",
-    )
-    g.add_argument(
-        "--beta",
-        type=float,
-        default=d.doppler_beta_s,
-        metavar="S",
-        help=f"Doppler constant beta in seconds (default {d.doppler_beta_s})",
-    )
-    g.add_argument(
-        "--chirp",
-        default=d.chirp,
-        metavar="PARITY",
-        help="which rows are up-chirps: even_up (default) or odd_up",
-    )
-    g.add_argument(
-        "--byte10",
-        default=d.byte10,
-        metavar="MODE",
-        help="byte 10 of each row: valid (255, Oxford style; default) or "
-        "chirp (255 on up rows, Boreas style)",
-    )
+    add_field_options(p.add_argument_group("sensor"), SensorConfig, SENSOR_OPTIONS)
 
 
 def sensor_from_args(args: argparse.Namespace) -> SensorConfig:
     """The :class:`SensorConfig` the sensor options describe (raises ConfigError)."""
-    return SensorConfig(
-        num_azimuths=args.azimuths,
-        num_bins=args.bins,
-        bin_size_m=args.bin_size,
-        doppler_beta_s=args.beta,
-        chirp=args.chirp,
-        byte10=args.byte10,
-    )
+    return SensorConfig(**field_values(args, SENSOR_OPTIONS))
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -105,13 +71,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="replace a log already in LOG_DIR (other files there are kept)",
     )
     p.add_argument("--no-chase-car", action="store_true", help="leave out the chase car")
-    p.add_argument(
-        "--traffic",
-        type=float,
-        default=1.0,
-        metavar="X",
-        help="multiplier on oncoming/overtaking traffic (default 1, 0 for none)",
-    )
+    add_field_options(p, RouteOptions, _ROUTE_OPTIONS)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_sensor_arguments(p)
     p.set_defaults(func=_run)
@@ -120,7 +80,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _run(args: argparse.Namespace) -> int:
     route = check_route_name(args.route)
     sensor = sensor_from_args(args)
-    options = RouteOptions(chase_car=not args.no_chase_car, traffic=args.traffic)
+    options = RouteOptions(chase_car=not args.no_chase_car, **field_values(args, _ROUTE_OPTIONS))
     bar: list[tqdm] = []
 
     def progress(done: int, total: int) -> None:

@@ -6,11 +6,26 @@ import argparse
 
 from tqdm import tqdm
 
+from fusionodom.cli.fields import FieldOption, add_field_options, field_help, field_values
 from fusionodom.cli.simulate import add_sensor_arguments, sensor_from_args
 from fusionodom.sim import num_scans
 from fusionodom.sim.splits import MANIFEST, SplitRecipe, SplitSpec, make_splits, plan_splits
 
 __all__ = ["register"]
+
+
+_SEED_OPTIONS = (FieldOption(field="seed_base", flag="--seed-base", metavar="N"),)
+
+
+def _minutes_option(split: str) -> FieldOption:
+    """``--<split>-minutes``: :attr:`SplitSpec.minutes` of one split."""
+    return FieldOption(
+        field="minutes",
+        flag=f"--{split}-minutes",
+        metavar="MIN",
+        dest=f"{split}_minutes",
+        help_prefix=f"{split} split: ",
+    )
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,41 +43,18 @@ def register(sub: argparse._SubParsersAction) -> None:
         ),
     )
     p.add_argument("--out", required=True, metavar="DIR", help="root directory of the data set")
-    p.add_argument(
-        "--train-minutes",
-        type=float,
-        default=d.train.minutes,
-        metavar="MIN",
-        help=f"driving time of the training split (default {d.train.minutes:g})",
-    )
-    p.add_argument(
-        "--val-minutes",
-        type=float,
-        default=d.val.minutes,
-        metavar="MIN",
-        help=f"driving time of the validation split (default {d.val.minutes:g})",
-    )
-    p.add_argument(
-        "--test-minutes",
-        type=float,
-        default=d.test.minutes,
-        metavar="MIN",
-        help=f"driving time of the test split (default {d.test.minutes:g})",
-    )
+    for spec in d.splits:
+        add_field_options(p, SplitSpec, [_minutes_option(spec.name)], defaults=spec)
+    log_defaults = ", ".join(f"{s.name} {s.log_seconds:g} s" for s in d.splits)
     p.add_argument(
         "--log-seconds",
         type=float,
         default=None,
         metavar="S",
-        help="length of each log in seconds (default 75 for train/val, 90 for test)",
+        help=f"{field_help(SplitSpec, 'log_seconds')}, for every split "
+        f"(default: each split's own, {log_defaults})",
     )
-    p.add_argument(
-        "--seed-base",
-        type=int,
-        default=0,
-        metavar="N",
-        help="added to every seed, to make another disjoint data set (default 0)",
-    )
+    add_field_options(p, SplitRecipe, _SEED_OPTIONS)
     p.add_argument("--force", action="store_true", help="replace logs that already exist")
     p.add_argument("--resume", action="store_true", help="keep logs that are already complete")
     p.add_argument("--dry-run", action="store_true", help="print the plan, write nothing")
@@ -74,15 +66,16 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _recipe(args: argparse.Namespace) -> SplitRecipe:
     d = SplitRecipe()
 
-    def spec(base: SplitSpec, minutes: float) -> SplitSpec:
+    def spec(base: SplitSpec) -> SplitSpec:
         secs = base.log_seconds if args.log_seconds is None else args.log_seconds
+        (minutes,) = field_values(args, [_minutes_option(base.name)]).values()
         return SplitSpec(name=base.name, routes=base.routes, minutes=minutes, log_seconds=secs)
 
     return SplitRecipe(
-        train=spec(d.train, args.train_minutes),
-        val=spec(d.val, args.val_minutes),
-        test=spec(d.test, args.test_minutes),
-        seed_base=args.seed_base,
+        train=spec(d.train),
+        val=spec(d.val),
+        test=spec(d.test),
+        **field_values(args, _SEED_OPTIONS),
     )
 
 

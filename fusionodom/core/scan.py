@@ -8,6 +8,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from fusionodom.core import navtech
 from fusionodom.errors import LogFormatError
 
 __all__ = ["RadarScan", "CHIRP_UP", "CHIRP_DOWN", "CHIRP_UNKNOWN"]
@@ -54,7 +55,7 @@ class RadarScan:
     source: str | None = None
     encoder: NDArray[np.uint16] | None = field(default=None, repr=False)
     flags: NDArray[np.uint8] | None = field(default=None, repr=False)
-    encoder_size: int = 5600
+    encoder_size: int = navtech.ENCODER_SIZE
 
     def __post_init__(self) -> None:
         where = f" (scan {self.source})" if self.source else ""

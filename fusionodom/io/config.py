@@ -7,6 +7,7 @@ import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
+from fusionodom.core import navtech
 from fusionodom.errors import ConfigError, LogFormatError
 
 __all__ = ["RadarConfig", "CHIRP_CONVENTIONS", "CONFIG_FILENAME"]
@@ -31,10 +32,10 @@ class RadarConfig:
 
     """
 
-    bin_size_m: float = 0.0438
-    range_offset_m: float = 0.0
-    encoder_size: int = 5600
-    doppler_beta_s: float = 0.049
+    bin_size_m: float = navtech.BIN_SIZE_M
+    range_offset_m: float = navtech.RANGE_OFFSET_M
+    encoder_size: int = navtech.ENCODER_SIZE
+    doppler_beta_s: float = navtech.DOPPLER_BETA_S
     chirp: str = "auto"
 
     def __post_init__(self) -> None:

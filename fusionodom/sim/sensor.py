@@ -40,6 +40,7 @@ from functools import cached_property
 import numpy as np
 from numpy.typing import NDArray
 
+from fusionodom.core import navtech
 from fusionodom.errors import ConfigError
 
 __all__ = ["SensorConfig", "SensorModel", "SPEED_OF_LIGHT_M_S", "PARITIES", "BYTE10_MODES"]
@@ -54,13 +55,14 @@ class SensorConfig:
     """Parameters of the simulated radar (defaults: Navtech CTS350-X as in the RDD).
 
     Geometry and format:
-        num_azimuths: rows per scan (even).
+        num_azimuths: azimuth rows per scan (an even number).
         num_bins: range bins per row.
         bin_size_m: range-bin size (m).
         range_offset_m: range of bin 0's lower edge (m).
         rotation_hz: scans per second.
         encoder_size: encoder counts per revolution.
-        doppler_beta_s: β (s): apparent range shift per m/s of closing speed.
+        doppler_beta_s: Doppler constant β (s): apparent range shift per m/s of closing
+            speed.
         chirp: which rows are up-chirps, ``even_up`` or ``odd_up``.
         byte10: what byte 10 of each row holds: ``valid`` (255 everywhere, Oxford) or
             ``chirp`` (255 on up rows, 0 on down rows, newer Boreas).
@@ -92,13 +94,13 @@ class SensorConfig:
             surface in its cell (half-width of that surface's range extent in a cell).
     """
 
-    num_azimuths: int = 400
-    num_bins: int = 3600
-    bin_size_m: float = 0.0438
-    range_offset_m: float = 0.0
-    rotation_hz: float = 4.0
-    encoder_size: int = 5600
-    doppler_beta_s: float = 0.049
+    num_azimuths: int = navtech.AZIMUTHS
+    num_bins: int = navtech.BINS
+    bin_size_m: float = navtech.BIN_SIZE_M
+    range_offset_m: float = navtech.RANGE_OFFSET_M
+    rotation_hz: float = navtech.ROTATION_HZ
+    encoder_size: int = navtech.ENCODER_SIZE
+    doppler_beta_s: float = navtech.DOPPLER_BETA_S
     chirp: str = "even_up"
     byte10: str = "valid"
     carrier_hz: float = 76.5e9

@@ -19,7 +19,8 @@ class RouteOptions:
     Attributes:
         chase_car: include the chase car.
         chase_gap_m: distance from the chase car's centre to the ego radar (m).
-        traffic: multiplier on each section's rate of oncoming / overtaking cars.
+        traffic: multiplier on each section's rate of oncoming / overtaking cars (0 for
+            none).
         ghosts: add multipath mirror ghosts of strong scatterers.
     """
 
