@@ -157,13 +157,35 @@ def test_gradcheck_wrt_both_images():
 
 
 def test_pose_gradient_moves_towards_the_truth():
-    """d(t_x)/d(image) is non-zero: a mask can be trained through the matcher."""
+    """Gradient steps on a mask through the matcher reduce the forward-motion error.
+
+    Bright sensor-fixed artefacts (the same blobs in both scans, like transmitter
+    leakage) pull t_x from the true 1.3 m to about 0; following d(error)/d(mask) must
+    lower the error at every step and dim the artefacts more than the scene.
+    """
     pts, amps = scene(5)
-    a = blob_image(pts, amps=amps).double().requires_grad_(True)
-    b = blob_image(pts, (1.3, 0.0, 0.0), amps=amps).double()
-    r = match_images(a, b, MatcherSettings(resolution_m=RES, max_translation_m=3.0))
-    r.pose[0, 0].backward()
-    assert a.grad is not None and float(a.grad.abs().sum()) > 0
+    truth = 1.3
+    fixed = np.array([[3.0, 0.5], [-2.0, 4.0], [5.0, -3.0]])
+    artefacts = blob_image(fixed, amps=np.full(3, 6.0)).double()
+    a = blob_image(pts, amps=amps).double() + artefacts
+    b = blob_image(pts, (truth, 0.0, 0.0), amps=amps).double() + artefacts
+    s = MatcherSettings(resolution_m=RES, max_translation_m=3.0)
+    logits = torch.zeros_like(a, requires_grad=True)
+    errors = []
+    for _ in range(4):
+        r = match_images(a * 2.0 * torch.sigmoid(logits), b, s)
+        loss = (r.pose[0, 0] - truth) ** 2
+        errors.append(float(loss.detach()))
+        logits.grad = None
+        loss.backward()
+        with torch.no_grad():
+            logits -= 2.0 * logits.grad / logits.grad.abs().max()
+    assert errors[0] > 1.5  # the artefacts really do bias the match
+    assert all(e1 < e0 for e0, e1 in zip(errors[:-1], errors[1:], strict=True))
+    assert errors[-1] < 0.8 * errors[0]
+    mask = torch.sigmoid(logits.detach())
+    at_artefacts = [float(mask[tuple(int(round(v)) for v in GEO.pixel_of(x, y))]) for x, y in fixed]
+    assert max(at_artefacts) < float(mask.mean())
 
 
 @pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device")

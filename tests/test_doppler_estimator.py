@@ -7,6 +7,7 @@ import pytest
 from synthetic_radar import Scene, render_scan, rich_scene
 
 import fusionodom
+from fusionodom.core import gaussian_grid
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.estimators.doppler import DopplerConfig, DopplerEstimator, scan_velocity
 from fusionodom.estimators.velocity import (
@@ -181,8 +182,13 @@ def test_grids_follow_the_fit_and_its_confidence():
         z = (grid.logits - grid.logits.mean()) / grid.logits.std()
         return np.exp(z / 1.2).max() / np.exp(z / 1.2).sum()
 
-    wide = est._grid(e.mean[0], 0.25, tx.support, eps)
-    wider = est._grid(e.mean[0], 1.0, tx.support, eps)
+    # The tx grid is the Gaussian of the fit (variance widened by half a bin's quantisation).
+    half_bin2 = (0.5 * (tx.support[1] - tx.support[0])) ** 2
+    ref = gaussian_grid(e.mean[0], e.cov[0, 0] + half_bin2, tx.support, outlier=eps)
+    np.testing.assert_allclose(tx.logits - tx.logits.max(), ref.logits - ref.logits.max(),
+                               atol=1e-9)
+    wide = gaussian_grid(e.mean[0], 0.25 + half_bin2, tx.support, outlier=eps)
+    wider = gaussian_grid(e.mean[0], 1.0 + half_bin2, tx.support, outlier=eps)
     assert confidence(wider) < confidence(wide) < confidence(tx)
 
 

@@ -83,14 +83,22 @@ def test_valid_shapes_covariance_and_determinism(name, scans):
         assert e.grids.keys() == e1.grids.keys()
 
 
-def test_forward_motion_has_the_right_sign(name, scans):
-    """Both scans see the same static world; the later one is 2 m further forward."""
+def test_observed_components_match_the_known_motion(name, scans):
+    """Both scans see the same static world; the later one is 2 m forward, 0.125 m right.
+
+    Every estimator observes the translation in this feature-rich, modulated scene, and
+    whatever it claims to observe (σ < 1) is within 3σ plus a small floor of the truth.
+    """
     a, b = scans
     e = fusionodom.create_estimator(name).estimate(a, b)
     assert e.valid
+    truth = np.array([V[0] * DT_US * 1e-6, V[1] * DT_US * 1e-6, 0.0])
     sd = np.sqrt(np.diag(e.cov))
-    if sd[0] < 1.0:  # components an estimator claims to observe must be right
-        assert abs(e.mean[0] - V[0] * DT_US * 1e-6) < max(3 * sd[0], 0.2)
+    assert sd[0] < 0.5 and sd[1] < 0.5, sd
+    floor = np.array([0.05, 0.05, 0.005])  # m, m, rad
+    observed = sd < 1.0
+    err = np.abs(e.mean - truth)
+    assert np.all(err[observed] < 3 * sd[observed] + floor[observed]), (e.mean, sd)
 
 
 def test_unknown_option_is_a_config_error(name):

@@ -3,7 +3,6 @@
 import numpy as np
 import pytest
 
-import fusionodom
 from fusionodom import create_fuser, list_fusers
 from fusionodom.core import Estimate, ScoreGrid2D, gaussian_grid, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
@@ -28,16 +27,20 @@ def doppler(tx, ty):
                     grids={"tx": gaussian_grid(tx, 2e-3, TX), "ty": gaussian_grid(ty, 5e-3, TY)})
 
 
-def sequence(n=12, seed=0):
+FAILURE_STEP = 6  # the scan matcher is 3 m off here
+
+
+def sequence(n=12, seed=0, with_truth=False):
     """Steps of a drive at ~10 m/s with 4 Hz scans, one scan-matcher failure at step 6."""
     rng = np.random.default_rng(seed)
-    steps = []
+    steps, truth = [], []
     for k in range(n):
         tx, ty, th = 2.5 + rng.normal(0, 0.05), rng.normal(0, 0.02), 0.01 + rng.normal(0, 0.002)
-        sm_tx = tx + (3.0 if k == 6 else 0.0)
+        sm_tx = tx + (3.0 if k == FAILURE_STEP else 0.0)
         steps.append({"correlative": correlative(sm_tx, ty, th),
                       "doppler": doppler(tx + rng.normal(0, 0.03), ty)})
-    return steps
+        truth.append((tx, ty, th))
+    return (steps, np.array(truth)) if with_truth else steps
 
 
 @pytest.fixture(params=list_fusers())
@@ -55,17 +58,20 @@ def test_satisfies_the_protocol(name):
     assert f.name == name and type(f).registered_name == name
 
 
-def test_update_shapes_and_positive_definite_covariance(name):
+def test_update_shapes_covariance_and_agreement_with_the_truth(name):
     f = create_fuser(name)
     f.reset()
-    for step in sequence():
+    steps, truth = sequence(with_truth=True)
+    for k, (step, true) in enumerate(zip(steps, truth, strict=True)):
         out = f.update(step, 0.25)
         assert isinstance(out, Estimate) and out.valid
         assert out.mean.shape == (3,) and out.cov.shape == (3, 3)
         assert np.all(np.isfinite(out.mean)) and np.all(np.isfinite(out.cov))
         np.testing.assert_allclose(out.cov, out.cov.T, atol=0)
         assert np.linalg.eigvalsh(out.cov).min() > 0
-        assert abs(out.mean[0] - 2.5) < 4.0  # a relative pose of the right magnitude
+        if k != FAILURE_STEP:
+            # The inputs agree to a few cm (Doppler noise 3 cm); so must the fused pose.
+            assert np.all(np.abs(out.mean - true) < [0.1, 0.05, 0.005]), (k, out.mean, true)
 
 
 def test_all_invalid_or_nothing_gives_an_invalid_estimate(name):
@@ -122,4 +128,12 @@ def test_unknown_option_is_a_config_error_naming_the_valid_ones(name):
 
 
 def test_package_import_registers_them():
-    assert fusionodom.list_fusers() == list_fusers()
+    """A bare ``import fusionodom`` in a fresh interpreter lists the four fusers."""
+    import subprocess
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, "-c", "import fusionodom; print(','.join(fusionodom.list_fusers()))"],
+        capture_output=True, text=True, check=True,
+    ).stdout.strip().split(",")
+    assert set(out) == {"softmax", "kalman", "pose-graph", "none"}

@@ -147,14 +147,16 @@ def test_smoothness_factor_jacobians_match_finite_differences():
 
 
 def test_window_bounds_the_graph():
-    fuser = PoseGraphFuser(window=6)
-    sizes = []
-    for k, s in enumerate(measurements(60, seed=2)):
+    """Only the last 6 poses are kept, and marginalising the rest changes no answer."""
+    steps = measurements(60, seed=2)
+    fuser = PoseGraphFuser(window=6, smoothness=False, robust_kernel="none")
+    shapes = []
+    for k, s in enumerate(steps):
         fuser.update(s, DT)
         if k in (29, 59):
-            sizes.append(fuser._smoother.getFactors().size())  # slots are reused
-    assert fuser.poses.shape == (6, 3)
-    assert sizes[0] == sizes[1]
+            shapes.append(fuser.poses.shape)
+    assert shapes == [(6, 3), (6, 3)]
+    np.testing.assert_allclose(fuser.poses, batch_lm(steps, "none")[-6:], atol=1e-5)
 
 
 def test_outage_coasts_on_constant_velocity_and_returns_invalid():

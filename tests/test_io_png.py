@@ -5,7 +5,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from fusionodom.errors import FusionOdomError, LogFormatError
+from fusionodom.errors import LogFormatError
 from fusionodom.io import (
     PolarRows,
     decode_polar_png,
@@ -83,26 +83,60 @@ def _chunk(kind: bytes, payload: bytes) -> bytes:
     )
 
 
+SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+def _same_as_pillow(rows, data):
+    """A successful decode returned the image's rows byte for byte.
+
+    Pillow (an independent PNG decoder; ours uses OpenCV) is the reference.
+    """
+    import io
+
+    from PIL import Image
+
+    img = np.asarray(Image.open(io.BytesIO(data)))
+    assert img.dtype == np.uint8 and img.ndim == 2
+    a = img.shape[0]
+    assert rows.power.shape == (a, img.shape[1] - 11)
+    np.testing.assert_array_equal(rows.power, img[:, 11:])
+    np.testing.assert_array_equal(rows.timestamps, img[:, 0:8].copy().view("<i8").ravel())
+    np.testing.assert_array_equal(rows.encoder, img[:, 8:10].copy().view("<u2").ravel())
+    np.testing.assert_array_equal(rows.flags, img[:, 10])
+
+
 @settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.binary(max_size=400))
 def test_arbitrary_bytes_load_or_raise_fusionodom_error(data):
     try:
-        decode_polar_png(data)
-    except FusionOdomError:
-        pass
+        rows = decode_polar_png(data)
+    except LogFormatError as exc:
+        if not data.startswith(SIGNATURE):
+            assert "not a PNG" in str(exc)
+        return
+    _same_as_pillow(rows, data)
 
 
 @settings(max_examples=200, deadline=None)
 @given(st.binary(max_size=300), st.integers(0, 2000))
 def test_png_signature_then_garbage(data, cut):
-    valid = encode_polar_png(_rows(a=4, b=20))
+    original = _rows(a=4, b=20)
+    valid = encode_polar_png(original)
     candidates = [
-        b"\x89PNG\r\n\x1a\n" + data,
+        SIGNATURE + data,
         valid[:cut] + data,
         valid[:8] + _chunk(b"IHDR", data[:13]),
     ]
     for c in candidates:
         try:
-            decode_polar_png(c)
-        except FusionOdomError:
-            pass
+            rows = decode_polar_png(c)
+        except LogFormatError:
+            continue
+        _same_as_pillow(rows, c)
+        if c.startswith(valid):  # the whole PNG, then junk after its end: the same rows
+            for f in ("timestamps", "encoder", "flags", "power"):
+                np.testing.assert_array_equal(getattr(rows, f), getattr(original, f))
+    # However it is cut, the complete file decodes only when nothing is missing.
+    if cut < len(valid):
+        with pytest.raises(LogFormatError):
+            decode_polar_png(valid[:cut])

@@ -35,9 +35,15 @@ def test_unknown_lists_close_matches():
 
 def test_global_registries_are_populated():
     import fusionodom
+    from fusionodom.estimators.base import Estimator
+    from fusionodom.fusers import Fuser
 
-    # Whatever is registered can be listed and every name is creatable.
+    # The built-in names are there, and each creates an object of that name and protocol.
+    assert {"correlative", "doppler"} <= set(fusionodom.list_estimators())
+    assert {"softmax", "kalman", "pose-graph", "none"} <= set(fusionodom.list_fusers())
     for name in fusionodom.list_estimators():
-        assert fusionodom.create_estimator(name) is not None
+        est = fusionodom.create_estimator(name)
+        assert isinstance(est, Estimator) and est.name == name
     for name in fusionodom.list_fusers():
-        assert fusionodom.create_fuser(name) is not None
+        fuser = fusionodom.create_fuser(name)
+        assert isinstance(fuser, Fuser) and fuser.name == name

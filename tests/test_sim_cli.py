@@ -92,13 +92,13 @@ def test_sensor_and_split_options_come_from_the_dataclasses(capsys):
                          "--beta", "0.05", "--chirp", "odd_up", "--bins", "512"])
     assert sensor_from_args(args) == SensorConfig(doppler_beta_s=0.05, chirp="odd_up",
                                                   num_bins=512)
-    helps = {a.dest: a.help for a in sub.choices["simulate"]._actions}
+    text = " ".join(sub.choices["simulate"].format_help().split())
     docs = field_docs(SensorConfig)
     for opt in SENSOR_OPTIONS:
-        assert helps[opt.field].startswith(docs[opt.field].rstrip(".").replace("``", "")[:30])
-        assert helps[opt.field].endswith(f"(default {getattr(SensorConfig(), opt.field):g})"
-                                         if isinstance(getattr(SensorConfig(), opt.field), float)
-                                         else f"(default {getattr(SensorConfig(), opt.field)})")
+        value = getattr(SensorConfig(), opt.field)
+        shown = f"{value:g}" if isinstance(value, float) else str(value)
+        doc = " ".join(docs[opt.field].rstrip(".").replace("``", "").split())
+        assert f"{opt.flag} {opt.metavar} {doc} (default {shown})" in text
     with pytest.raises(SystemExit):  # choices come from the sensor's own list
         p.parse_args(["simulate", "--route", "wall", "--duration", "1", "--out", "x",
                       "--chirp", "sideways"])
