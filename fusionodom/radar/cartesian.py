@@ -71,8 +71,10 @@ class CartesianGeometry:
         return cls(size=size, resolution=2.0 * max_range_m / size)
 
 
+#: ``(geometry, azimuths as bytes, bins, bin size, range offset)``: one remap table.
+_RemapKey = tuple[CartesianGeometry, bytes, int, float, float]
 #: The most recent remap tables, one per polar geometry and output geometry.
-_REMAP_TABLES: LRUCache[tuple, tuple[NDArray[np.float32], NDArray[np.float32]]] = LRUCache(32)
+_REMAP_TABLES: LRUCache[_RemapKey, tuple[NDArray[np.float32], NDArray[np.float32]]] = LRUCache(32)
 
 
 def remap_table(
@@ -87,19 +89,13 @@ def remap_table(
     The polar image is padded with one wrapped row at each end, so row indices here are
     shifted by one. The same arguments return the same (read-only) arrays.
     """
-    key = (geometry, azimuths_key, num_bins, bin_size_m, range_offset_m)
-    return _REMAP_TABLES.get(
-        key, lambda: _remap_table(geometry, azimuths_key, num_bins, bin_size_m, range_offset_m)
-    )
+    key: _RemapKey = (geometry, azimuths_key, num_bins, bin_size_m, range_offset_m)
+    return _REMAP_TABLES.get(key, lambda: _remap_table(key))
 
 
-def _remap_table(
-    geometry: CartesianGeometry,
-    azimuths_key: bytes,
-    num_bins: int,
-    bin_size_m: float,
-    range_offset_m: float,
-) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+def _remap_table(key: _RemapKey) -> tuple[NDArray[np.float32], NDArray[np.float32]]:
+    """Compute the maps of :func:`remap_table` (``key``: its arguments, in order)."""
+    geometry, azimuths_key, num_bins, bin_size_m, range_offset_m = key
     az = np.frombuffer(azimuths_key, dtype=np.float64)
     c = geometry.coords()
     x = -c[:, None] * np.ones((1, geometry.size))  # row → forward coordinate (up = +x)

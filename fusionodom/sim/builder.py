@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -73,15 +75,13 @@ def mirror_ghosts(
         nrm_img = nrm - 2.0 * (nrm @ n_hat)[:, None] * n_hat[None, :]
         rho = float(segments.mirror[m])
         sub = scatterers.take(idx)
+        # The image keeps the target's surface properties and phase, not its segment.
         parts.append(
-            Scatterers(
+            replace(
+                sub,
                 xy=img,
                 rcs=(sub.rcs * rho * rho).astype(np.float32),
                 normal=nrm_img.astype(np.float32),
-                two_sided=sub.two_sided,
-                specular=sub.specular,
-                phase=sub.phase,
-                material=sub.material,
                 segment=np.full(idx.size, -1, np.int32),
                 ghost_2r=np.zeros(idx.size, bool),
                 mirror=np.full(idx.size, m, np.int32),

@@ -9,7 +9,7 @@ beam sweeps across each scatterer.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -125,20 +125,7 @@ def gather(
         body = agent.scatterers
         # Agent surfaces get global ids after the static segments.
         seg = np.where(body.segment >= 0, body.segment + next_id, -1).astype(np.int32)
-        parts.append(
-            Scatterers(
-                xy=body.xy,
-                rcs=body.rcs,
-                normal=body.normal,
-                two_sided=body.two_sided,
-                specular=body.specular,
-                phase=body.phase,
-                material=body.material,
-                segment=seg,
-                ghost_2r=body.ghost_2r,
-                mirror=body.mirror,
-            )
-        )
+        parts.append(replace(body, segment=seg))
         owners.append(np.full(len(body), k, np.intp))
         c, s = np.cos(pm[2]), np.sin(pm[2])
         bx, by = body.xy[:, 0], body.xy[:, 1]
