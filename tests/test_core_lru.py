@@ -34,6 +34,8 @@ def test_size_zero_stores_nothing_and_invalid_entries_are_recomputed():
     first.append(99)  # the stored value no longer passes the check below
     second = cache.get(1, lambda: [2], valid=lambda v: len(v) == 1)
     assert second == [2] and cache.get(1, lambda: [3]) is second
+    cache.put(1, [4])  # replaces, and counts as neither a hit nor a miss
+    assert cache.get(1, lambda: [5]) == [4] and (cache.hits, cache.misses) == (2, 2)
     cache.clear()
     assert len(cache) == 0
 
@@ -42,3 +44,15 @@ def test_size_zero_stores_nothing_and_invalid_entries_are_recomputed():
 def test_bad_size_is_a_config_error(bad):
     with pytest.raises(ConfigError, match="cache size"):
         LRUCache(bad)
+
+
+def test_scan_cache_keys_by_scan_identity(scan_factory):
+    from fusionodom.estimators.scan_cache import ScanCache
+
+    cache: ScanCache[int] = ScanCache(2)
+    a, b = scan_factory(), scan_factory()  # equal content, distinct objects
+    assert cache.get(a, lambda s: 1) == 1
+    assert cache.get(b, lambda s: 2) == 2  # another object: computed, not a's value
+    assert cache.get(a, lambda s: 3) == 1
+    cache.put(b, 7)
+    assert cache.get(b, lambda s: 8) == 7 and (cache.hits, cache.misses) == (2, 2)

@@ -71,13 +71,18 @@ class LRUCache(Generic[K, V]):
                     return value
             self.misses += 1
         value = compute()
-        if self.maxsize > 0:
-            with self._lock:
-                self._entries[key] = value
-                self._entries.move_to_end(key)
-                while len(self._entries) > self.maxsize:
-                    self._entries.popitem(last=False)
+        self.put(key, value)
         return value
+
+    def put(self, key: K, value: V) -> None:
+        """Store (or replace) ``value`` under ``key`` as the most recently used entry."""
+        if self.maxsize == 0:
+            return
+        with self._lock:
+            self._entries[key] = value
+            self._entries.move_to_end(key)
+            while len(self._entries) > self.maxsize:
+                self._entries.popitem(last=False)
 
     def clear(self) -> None:
         """Drop every entry (the hit and miss counts stay)."""

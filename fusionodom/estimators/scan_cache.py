@@ -49,6 +49,10 @@ class ScanCache(Generic[V]):
             valid=lambda entry: entry[0] is scan,
         )[1]
 
+    def put(self, scan: RadarScan, value: V) -> None:
+        """Store (or replace) the value for ``scan``."""
+        self._lru.put((id(scan), int(scan.timestamp)), (scan, value))
+
     def clear(self) -> None:
         """Drop every entry."""
         self._lru.clear()
