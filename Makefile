@@ -17,7 +17,7 @@ $(STAMP): $(BIN)/python pyproject.toml
 venv: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/fusionodom demo --out demo_out
+	$(BIN)/fusionodom demo --out demo_out --force
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

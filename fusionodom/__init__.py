@@ -10,12 +10,14 @@ import fusionodom.fusers  # noqa: F401  (registration)
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D
 from fusionodom.errors import (
     ConfigError,
+    EstimateError,
     EstimatorError,
     FusionOdomError,
     LogFormatError,
     MissingDependencyError,
     OutputExistsError,
     RegistryError,
+    ScanOrderError,
     SimulationError,
 )
 from fusionodom.io import LogWriter, RadarConfig, RadarLog
@@ -34,6 +36,7 @@ __version__ = "0.1.0"
 __all__ = [
     "ConfigError",
     "Estimate",
+    "EstimateError",
     "EstimatorError",
     "FusionOdomError",
     "LogFormatError",
@@ -49,6 +52,7 @@ __all__ = [
     "RegistryError",
     "ScoreGrid1D",
     "ScoreGrid2D",
+    "ScanOrderError",
     "SimulationError",
     "Trajectory",
     "create_estimator",

@@ -17,6 +17,8 @@ __all__ = [
     "OutputExistsError",
     "EstimatorError",
     "SimulationError",
+    "ScanOrderError",
+    "EstimateError",
 ]
 
 
@@ -53,3 +55,23 @@ class EstimatorError(FusionOdomError, RuntimeError):
 
 class SimulationError(FusionOdomError, ValueError):
     """The simulator was asked for something it cannot produce."""
+
+
+class ScanOrderError(ConfigError, EstimatorError):
+    """Scans (or a step's ``dt``) are not in strictly increasing time order.
+
+    One rule for every consumer of a scan stream (pipeline, estimators, fusers): a scan
+    whose timestamp is not later than the previous one's is a caller error, raised
+    through :func:`fusionodom.core.order.check_scan_order` / ``check_dt``. It is both a
+    :class:`ConfigError` and an :class:`EstimatorError` because the pipeline raised the
+    first and the fusers the second before the rule was unified; either ``except``
+    clause still catches it.
+    """
+
+
+class EstimateError(EstimatorError, ValueError):
+    """An :class:`~fusionodom.core.Estimate` was built with a malformed mean or covariance.
+
+    That is a bug in the estimator or fuser that built it (wrong shape, NaN, a
+    covariance that is not positive definite), not a user setting.
+    """

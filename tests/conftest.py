@@ -56,3 +56,20 @@ def make_scan(
 @pytest.fixture
 def scan_factory():
     return make_scan
+
+
+@pytest.fixture(scope="session")
+def sim_log(tmp_path_factory) -> Path:
+    """A 3 s simulated campus log (12 scans of 128 × 512, 0.25 m bins, even_up), read-only."""
+    from fusionodom.sim.sensor import SensorConfig
+    from fusionodom.sim.simulate import write_log
+
+    out = tmp_path_factory.mktemp("sim") / "log"
+    write_log(
+        out,
+        route="campus",
+        duration_s=3.0,
+        seed=3,
+        sensor=SensorConfig(num_azimuths=128, num_bins=512, bin_size_m=0.25),
+    )
+    return out

@@ -21,4 +21,4 @@ def test_info_on_boreas(boreas_log_dir, capsys):
 
 def test_info_on_missing_dir_is_clean_error(tmp_path, capsys):
     assert main(["info", str(tmp_path / "nope")]) == 2
-    assert "not a directory" in capsys.readouterr().err
+    assert "does not exist" in capsys.readouterr().err

@@ -9,21 +9,11 @@ import pytest
 
 from fusionodom.cli import main
 from fusionodom.io import RadarLog
-from fusionodom.sim.sensor import SensorConfig
-from fusionodom.sim.simulate import write_log
 
 
 @pytest.fixture(scope="module")
-def small_log(tmp_path_factory):
-    out = tmp_path_factory.mktemp("sim") / "log"
-    write_log(
-        out,
-        route="campus",
-        duration_s=3.0,
-        seed=3,
-        sensor=SensorConfig(num_azimuths=128, num_bins=512, bin_size_m=0.25),
-    )
-    return out
+def small_log(sim_log):
+    return sim_log  # conftest: 3 s of campus, 12 scans of 128 x 512
 
 
 def _rows(path):
@@ -58,9 +48,10 @@ def test_run_writes_odometry_metrics_and_plots(small_log, tmp_path, capsys):
     assert main([*base, "--estimators", "doppler", "--fuser", "none"]) == 0
     run = json.loads((out / "run.json").read_text())
     assert run["config"]["fuser_options"] == {"source": "doppler"}
-    # With two estimators, 'none' passes its configured source (default correlative).
-    assert main([*base, "--estimators", "doppler,correlative", "--fuser", "none"]) == 0
-    assert json.loads((out / "run.json").read_text())["config"]["fuser_options"] == {}
+    # With two estimators, 'none' used to pass a default source silently: now it is refused.
+    capsys.readouterr()
+    assert main([*base, "--estimators", "doppler,correlative", "--fuser", "none"]) == 2
+    assert "passes one estimator through" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize("est", ["correlative", "doppler"])

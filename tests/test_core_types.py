@@ -10,7 +10,7 @@ from fusionodom.core import (
     invalid_estimate,
     softmax,
 )
-from fusionodom.errors import ConfigError, LogFormatError
+from fusionodom.errors import ConfigError, EstimateError, LogFormatError
 
 
 def test_scan_is_frozen_and_float_power(scan_factory):
@@ -87,9 +87,10 @@ def test_estimate_checks_and_freezes():
     np.testing.assert_allclose(e.std, np.sqrt([1, 2, 3]))
     with pytest.raises(ValueError):
         e.mean[0] = 5
-    with pytest.raises(ConfigError, match="positive definite"):
+    # A malformed Estimate is an estimator's bug: EstimateError, not a user ConfigError.
+    with pytest.raises(EstimateError, match="positive definite"):
         Estimate(mean=[0, 0, 0], cov=np.diag([1.0, 0.0, 1.0]), name="x")
-    with pytest.raises(ConfigError, match="non-finite"):
+    with pytest.raises(EstimateError, match="non-finite"):
         Estimate(mean=[np.nan, 0, 0], cov=np.eye(3), name="x")
     bad = invalid_estimate("x", "first scan")
     assert not bad.valid and bad.info["reason"] == "first scan"

@@ -128,8 +128,12 @@ def test_missing_listed_file(tmp_path, scan_factory):
 
 
 def test_not_a_log(tmp_path):
-    with pytest.raises(LogFormatError, match="not a directory"):
+    # A path that does not exist says so (it used to say "not a directory").
+    with pytest.raises(LogFormatError, match="nothing: does not exist"):
         RadarLog(tmp_path / "nothing")
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(LogFormatError, match="file: not a directory"):
+        RadarLog(tmp_path / "file")
     (tmp_path / "empty").mkdir()
     with pytest.raises(LogFormatError, match="not a radar log"):
         RadarLog(tmp_path / "empty")

@@ -73,19 +73,24 @@ def register(sub: argparse._SubParsersAction) -> None:
         "--log",
         default=None,
         metavar="LOG_DIR",
-        help="use this existing log instead of simulating one",
+        help="use this existing log instead of simulating one (default: simulate one)",
     )
     add_step_option(p)
     add_progress_option(p)
+    p.add_argument(
+        "--force", action="store_true", help="replace an earlier demo's output (default: refuse)"
+    )
     p.set_defaults(func=_run)
 
 
-def _prepare_out(out: Path) -> None:
-    # The demo only ever replaces what an earlier demo wrote.
+def _prepare_out(out: Path, force: bool = False) -> None:
+    # The demo only ever replaces what an earlier demo wrote, and only with --force.
     if out.exists() and any(out.iterdir()) and not (out / _MARKER).exists():
         raise OutputExistsError(
             f"{out} exists and was not written by `fusionodom demo`; choose another --out"
         )
+    if (out / _MARKER).exists() and not force:
+        raise OutputExistsError(f"{out} holds an earlier demo; pass --force to replace it")
     out.mkdir(parents=True, exist_ok=True)
     (out / _MARKER).write_text("written by fusionodom demo; safe to delete\n")
 
@@ -158,7 +163,7 @@ def _plots(out: Path, log: RadarLog, results: list[MethodResult]) -> list[Path]:
 
 def _run(args: argparse.Namespace) -> int:
     out = Path(args.out)
-    _prepare_out(out)
+    _prepare_out(out, args.force)
     t0 = time.perf_counter()
     log_dir = Path(args.log) if args.log else _simulate(args, out)
     t_sim = time.perf_counter() - t0

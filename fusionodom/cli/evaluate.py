@@ -19,9 +19,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="KITTI metrics of an odometry file against ground truth",
         description=(
             "Compare two Oxford-format odometry CSVs (radar_odometry.csv columns): KITTI "
-            "translational error (%%) and rotational error (deg/km) over segments of "
+            "translational error (%) and rotational error (deg/km) over segments of "
             "100..800 m along the ground-truth path, catastrophic frames (|t_x error| > "
-            "1 m) and the frame count. Rows are matched by their scan timestamps."
+            "1 m) and the frame count. Rows are matched by their scan timestamps; an "
+            "estimate covering part of the ground truth is scored on its longest unbroken "
+            "run, and the output says how many frames matched."
         ),
     )
     p.add_argument("--gt", required=True, metavar="GT.csv", help="ground-truth odometry CSV")

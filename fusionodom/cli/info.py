@@ -4,8 +4,12 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import asdict
 from datetime import datetime, timezone
 
+from fusionodom.cli.degraded import print_warnings
+from fusionodom.cli.options import add_dataset_option
+from fusionodom.errors import LogFormatError
 from fusionodom.io import RadarLog
 
 __all__ = ["register", "log_summary"]
@@ -18,21 +22,26 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="print what a radar log holds",
         description=(
             "Print what a radar log directory holds: number of scans, azimuths x bins, "
-            "bin size, chirp convention (and what 'auto' detected), time span, and how "
-            "many scan pairs have ground truth."
+            "bin size, chirp convention (and what 'auto' detected), time span, how "
+            "many scan pairs have ground truth, and where every sensor setting came from "
+            "(radar_config.json, a --dataset preset, or the defaults)."
         ),
     )
     p.add_argument(
         "log_dir", metavar="LOG_DIR", help="a log directory (radar.timestamps, radar/*.png)"
     )
+    add_dataset_option(p)
     p.add_argument("--json", action="store_true", help="print the summary as JSON instead of text")
     p.set_defaults(func=_run)
 
 
 def log_summary(log: RadarLog) -> dict[str, object]:
     """A dictionary describing ``log`` (reads its first scan)."""
-    first = log[0]
+    first = next((s for _, s in log.scans()), None)
+    if first is None:
+        raise LogFormatError(f"{log.path}: none of its {len(log)} scans can be read")
     t0, t1 = int(log.timestamps[0]), int(log.timestamps[-1])
+    check = log.chirp_check
     return {
         "path": str(log.path),
         "scans": len(log),
@@ -51,14 +60,26 @@ def log_summary(log: RadarLog) -> dict[str, object]:
         "gt_pairs": log.gt_count,
         "gt_possible_pairs": max(len(log) - 1, 0),
         "has_velocity_gt": log.velocity is not None,
+        "dataset": log.dataset,
+        "range_offset_m": log.config.range_offset_m,
+        "encoder_size": log.config.encoder_size,
+        "config": asdict(log.config),
+        "sources": dict(log.config_sources),
+        "gt_file": log.odometry.path if log.odometry is not None else None,
+        "gt_skipped_rows": len(log.odometry.skipped_rows) if log.odometry is not None else 0,
+        "chirp_check": None
+        if check is None
+        else {"declared": check.declared, "detected": check.detected, "agrees": check.agrees},
+        "warnings": [*log.warnings, *([log.gt_problem] if log.gt_problem else [])],
     }
 
 
 def _run(args: argparse.Namespace) -> int:
-    s = log_summary(RadarLog(args.log_dir))
+    s = log_summary(RadarLog(args.log_dir, dataset=args.dataset))
     if args.json:
         print(json.dumps(s, indent=2))
         return 0
+    print_warnings(s["warnings"])  # type: ignore[arg-type]
 
     def iso(us: int) -> str:
         return datetime.fromtimestamp(us / 1e6, tz=timezone.utc).isoformat(timespec="milliseconds")
@@ -76,5 +97,19 @@ def _run(args: argparse.Namespace) -> int:
     print(
         f"ground truth  {s['gt_pairs']} of {s['gt_possible_pairs']} scan pairs"
         + ("; velocity per scan" if s["has_velocity_gt"] else "")
+        + (f" ({s['gt_file']})" if s["gt_file"] else "")
     )
+    chk = s["chirp_check"]
+    if chk is not None:
+        if chk["detected"] == "none":  # type: ignore[index]
+            verdict = "not checked: no zig-zag in the first scans (vehicle still?)"
+        elif chk["agrees"]:  # type: ignore[index]
+            verdict = f"agrees with the data ({chk['detected']})"  # type: ignore[index]
+        else:
+            verdict = f"CONTRADICTED by the data ({chk['detected']})"  # type: ignore[index]
+        print(f"chirp check   declared {chk['declared']}: {verdict}")  # type: ignore[index]
+    print(f"dataset       {s['dataset'] or '(none)'}")
+    print("settings from")
+    for k, src in s["sources"].items():  # type: ignore[attr-defined]
+        print(f"  {k:15s} {s['config'][k]!s:>8}  <- {src}")  # type: ignore[index]
     return 0

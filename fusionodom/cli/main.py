@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import os
 import sys
 from collections.abc import Sequence
 
@@ -20,6 +21,7 @@ SUBCOMMANDS = (
     "fusionodom.cli.splits",
     "fusionodom.cli.run",
     "fusionodom.cli.evaluate",
+    "fusionodom.cli.export",
     "fusionodom.cli.demo",
 )
 
@@ -65,6 +67,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130
+    except BrokenPipeError:
+        # The reader went away (e.g. `| head`): stop quietly, as Unix tools do.
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return 141
+    except OSError as exc:
+        # A file system refusal (disk full, permissions) is the user's to fix, not a bug.
+        where = f" {exc.filename}" if exc.filename else ""
+        print(f"fusionodom {args.command}: error:{where} {exc.strerror or exc}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -4,10 +4,16 @@ from __future__ import annotations
 
 import argparse
 
-__all__ = ["add_step_option", "add_progress_option"]
+__all__ = [
+    "add_step_option",
+    "add_progress_option",
+    "add_dataset_option",
+    "add_strict_option",
+    "positive_int",
+]
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
     """An argparse type: a positive integer, checked before any work is done."""
     try:
         value = int(text)
@@ -23,7 +29,7 @@ def add_step_option(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--step",
         # Checked here: MetricsConfig would only refuse it after the whole log has run.
-        type=_positive_int,
+        type=positive_int,
         default=1,
         metavar="K",
         help="KITTI metric: start a segment every K frames (default 1, as Masking-by-Moving; "
@@ -34,3 +40,27 @@ def add_step_option(p: argparse.ArgumentParser) -> None:
 def add_progress_option(p: argparse.ArgumentParser) -> None:
     """``--no-progress``: hide progress bars."""
     p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+
+
+def add_dataset_option(p: argparse.ArgumentParser) -> None:
+    """``--dataset NAME``: a dataset preset for logs without radar_config.json."""
+    from fusionodom.io.datasets import preset_names
+
+    p.add_argument(
+        "--dataset",
+        choices=preset_names(),
+        default=None,
+        help="sensor facts of a public dataset (bin size, encoder size, range offset, beta, "
+        "byte 10; docs/datasets.md); keys in the log's radar_config.json still win "
+        "(default: the log's radar_config.json, else CTS350-X defaults with a WARNING)",
+    )
+
+
+def add_strict_option(p: argparse.ArgumentParser) -> None:
+    """``--strict``: a degraded result is a failure (exit status 3)."""
+    p.add_argument(
+        "--strict",
+        action="store_true",
+        help="exit with status 3 when the run is degraded (see the WARNING lines), and refuse "
+        "a chirp parity the data contradicts before the run (default: warn, exit 0)",
+    )

@@ -8,10 +8,25 @@ import sys
 import time
 from pathlib import Path
 
-from fusionodom.cli.options import add_progress_option, add_step_option
-from fusionodom.errors import OutputExistsError
+from fusionodom.cli.degraded import (
+    PARITY_PREFIX,
+    STRICT_EXIT,
+    preflight_warnings,
+    print_warnings,
+)
+from fusionodom.cli.export import parse_exports, write_exports
+from fusionodom.cli.options import (
+    add_dataset_option,
+    add_progress_option,
+    add_step_option,
+    add_strict_option,
+    positive_int,
+)
+from fusionodom.cli.outputs import AtomicOutputDir
 from fusionodom.io import RadarLog
+from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES
 from fusionodom.pipeline import Pipeline, PipelineConfig
+from fusionodom.pipeline.health import assess
 from fusionodom.registry import list_estimators, list_fusers
 from fusionodom.viz.report import OUTPUT_FILES, write_report
 
@@ -26,8 +41,13 @@ def register(sub: argparse._SubParsersAction) -> None:
         description=(
             "Run estimators and a fuser over a radar log and write OUT_DIR/odometry.csv "
             "(Oxford radar_odometry.csv columns, one row per consecutive scan pair), "
-            "OUT_DIR/metrics.json when the log has ground truth, and plots "
-            "(trajectory.png, forward_signal.png)."
+            "OUT_DIR/metrics.json when the log has ground truth, OUT_DIR/run.json, and "
+            "plots (trajectory.png, forward_signal.png). The run ends with a summary line; a "
+            "degraded run (an estimator invalid for more than 20 % of frames, more than "
+            "20 % of frames coasted, unreadable scans, a chirp parity the data contradicts, "
+            'sensor defaults used) prints WARNING: lines and says "degraded": true in '
+            "run.json and metrics.json. Outputs are written beside OUT_DIR and renamed into "
+            "place at the end."
         ),
     )
     p.add_argument("log_dir", metavar="LOG_DIR", help="radar log directory (real or simulated)")
@@ -52,16 +72,39 @@ def register(sub: argparse._SubParsersAction) -> None:
         default=None,
         metavar="FILE",
         help="JSON pipeline config (keys: estimators, fuser, estimator_options, "
-        "fuser_options, prior); --estimators/--fuser override it",
+        "fuser_options, prior, dataset); --estimators/--fuser/--dataset override it "
+        "(default: none, i.e. correlative,doppler fused by softmax)",
     )
     p.add_argument(
-        "--max-scans", type=int, default=None, metavar="N", help="process only the first N scans"
+        "--max-scans",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="process only the first N scans (default: all)",
     )
     add_step_option(p)
+    add_dataset_option(p)
+    p.add_argument(
+        "--skip-bad-gt",
+        action="store_true",
+        help="skip (and count) malformed ground-truth rows instead of refusing the log "
+        "(default: a bad row is an error naming file and line)",
+    )
+    p.add_argument(
+        "--export",
+        default=None,
+        metavar="FORMATS",
+        help="also write the absolute trajectory in these comma-separated formats "
+        f"({', '.join(f'{k}: {v}' for k, v in EXPORT_SUFFIXES.items())}; default: none)",
+    )
+    add_strict_option(p)
     p.add_argument("--no-plots", action="store_true", help="do not write the PNG plots")
     add_progress_option(p)
     p.add_argument(
-        "--force", action="store_true", help="overwrite outputs of an earlier run in OUT_DIR"
+        "--force",
+        action="store_true",
+        help="replace the outputs of an earlier run in OUT_DIR (written beside it and renamed "
+        "into place at the end; default: refuse)",
     )
     p.set_defaults(func=_run)
 
@@ -70,9 +113,9 @@ def build_config(args: argparse.Namespace) -> PipelineConfig:
     """The pipeline config from --config, then --estimators / --fuser on top."""
     cfg = PipelineConfig.from_file(args.config) if args.config else PipelineConfig()
     over = {}
-    if args.estimators:
+    if args.estimators is not None:  # "" is an empty list (an error), not "the default"
         over["estimators"] = args.estimators
-    if args.fuser:
+    if args.fuser is not None:
         over["fuser"] = args.fuser
     if over:
         d = cfg.to_dict()
@@ -82,37 +125,57 @@ def build_config(args: argparse.Namespace) -> PipelineConfig:
         if over.get("fuser", d["fuser"]) != d["fuser"]:
             d["fuser_options"] = {}  # options of the config file's fuser do not apply
         cfg = PipelineConfig.from_dict({**d, **over})
-    # The baseline "one estimator, no fusion" needs no further option.
-    if cfg.fuser == "none" and "source" not in cfg.fuser_options and len(cfg.estimators) == 1:
-        cfg = PipelineConfig.from_dict(
-            {**cfg.to_dict(), "fuser_options": {"source": cfg.estimators[0]}}
-        )
     return cfg
 
 
 def _run(args: argparse.Namespace) -> int:
-    out = Path(args.out)
-    clash = [f for f in OUTPUT_FILES if (out / f).exists()]
-    if clash and not args.force:
-        raise OutputExistsError(
-            f"{out} already holds {', '.join(clash)} from an earlier run; "
-            "choose another --out or pass --force"
-        )
-    log = RadarLog(args.log_dir)
+    exports = parse_exports(args.export)
+    owned = (*OUTPUT_FILES, *(EXPORT_SUFFIXES[f] for f in EXPORT_FORMATS))
+    # Everything that can be refused is refused before the first scan is read.
+    output = AtomicOutputDir(args.out, owned=owned, force=args.force, marker="run.json")
     cfg = build_config(args)
+    dataset = args.dataset if args.dataset is not None else cfg.dataset
+    log = RadarLog(args.log_dir, dataset=dataset, skip_bad_gt=args.skip_bad_gt)
     pipe = Pipeline.from_config(cfg)
-    t0 = time.perf_counter()
-    traj = pipe.run(log, progress=not args.no_progress, max_scans=args.max_scans)
-    wall = time.perf_counter() - t0
-    report = write_report(
-        out, traj, log, config=cfg, wall_s=wall, step=args.step, plots=not args.no_plots
-    )
+    pipe.check_log(log)
+    before = preflight_warnings(log)
+    if args.strict and any(w.startswith(PARITY_PREFIX) for w in before):
+        print_warnings(before)
+        print("fusionodom run: refused under --strict (chirp parity)", file=sys.stderr)
+        return STRICT_EXIT
+    print_warnings(before)
+    with output as tmp:
+        t0 = time.perf_counter()
+        traj = pipe.run(log, progress=not args.no_progress, max_scans=args.max_scans)
+        wall = time.perf_counter() - t0
+        listed = len(log) if args.max_scans is None else min(args.max_scans, len(log))
+        health = assess(traj, scans_listed=listed, extra_warnings=before)
+        report = write_report(
+            tmp,
+            traj,
+            log,
+            config=cfg,
+            wall_s=wall,
+            step=args.step,
+            plots=not args.no_plots,
+            health=health.to_dict(),
+        )
+        write_exports(tmp, traj, exports)
+    out = Path(args.out)
     rate = len(traj) / wall if wall > 0 else float("inf")
     print(f"{len(traj)} scans in {wall:.1f} s ({rate:.1f} scans/s) -> {out / 'odometry.csv'}")
     for i, reason in traj.skipped:
         print(f"skipped scan {i}: {reason}", file=sys.stderr)
     if report.metrics is not None:
         print(json.dumps(report.metrics, indent=2))
+    elif len(traj) < 2:
+        print(f"only {len(traj)} scan: no scan pair to score, odometry written without metrics")
     else:
         print(f"no ground truth in {log.path}: odometry written without metrics")
+    print(f"summary: {health.summary()}", file=sys.stderr)
+    print_warnings(health.warnings[len(before) :])
+    if health.degraded:
+        print(f"the run is degraded: see the WARNING lines and {out / 'run.json'}", file=sys.stderr)
+        if args.strict:
+            return STRICT_EXIT
     return 0

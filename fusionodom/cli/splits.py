@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import argparse
+from pathlib import Path
 
 from tqdm import tqdm
 
 from fusionodom.cli.fields import FieldOption, add_field_options, field_help, field_values
 from fusionodom.cli.simulate import add_sensor_arguments, sensor_from_args
+from fusionodom.errors import ConfigError
 from fusionodom.sim import num_scans
 from fusionodom.sim.splits import MANIFEST, SplitRecipe, SplitSpec, make_splits, plan_splits
 
@@ -84,6 +86,11 @@ def _run(args: argparse.Namespace) -> int:
     sensor = sensor_from_args(args)
     plan = plan_splits(recipe)
     total = sum(num_scans(p.duration_s, sensor) for p in plan)
+    out = Path(args.out)
+    blocker = next((q for q in (out, *out.parents) if q.exists()), None)
+    if blocker is not None and not blocker.is_dir():
+        # Checked before the first log is simulated, not when the first PNG is written.
+        raise ConfigError(f"--out {out}: {blocker} is a file, not a directory; choose another")
     if args.dry_run:
         for p in plan:
             print(f"{p.path:28s} route {p.route:7s} seed {p.seed:5d} {p.duration_s:7.1f} s")

@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.core.grids import ScoreGrid1D, ScoreGrid2D
-from fusionodom.errors import ConfigError
+from fusionodom.errors import EstimateError
 
 __all__ = ["Estimate", "invalid_estimate", "UNOBSERVED_VARIANCE"]
 
@@ -52,15 +52,15 @@ class Estimate:
         mean = np.array(self.mean, dtype=np.float64).reshape(-1)
         cov = np.array(self.cov, dtype=np.float64)
         if mean.shape != (3,):
-            raise ConfigError(f"Estimate.mean must have shape (3,), got {mean.shape}")
+            raise EstimateError(f"Estimate.mean must have shape (3,), got {mean.shape}")
         if cov.shape != (3, 3):
-            raise ConfigError(f"Estimate.cov must have shape (3, 3), got {cov.shape}")
+            raise EstimateError(f"Estimate.cov must have shape (3, 3), got {cov.shape}")
         if self.valid:
             if not (np.all(np.isfinite(mean)) and np.all(np.isfinite(cov))):
-                raise ConfigError(f"valid Estimate from {self.name!r} has non-finite values")
+                raise EstimateError(f"valid Estimate from {self.name!r} has non-finite values")
             cov = 0.5 * (cov + cov.T)
             if np.linalg.eigvalsh(cov).min() <= 0:
-                raise ConfigError(
+                raise EstimateError(
                     f"Estimate.cov from {self.name!r} is not positive definite: {cov.tolist()}"
                 )
         mean.flags.writeable = False

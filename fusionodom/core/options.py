@@ -48,8 +48,22 @@ def resolve_config(cls: type[C], config: C | None, options: Mapping[str, Any], o
     except ConfigError:
         raise
     except (TypeError, ValueError) as exc:
-        # A value of the wrong type (e.g. a number where a pair is expected) from a JSON
-        # config: validation code unpacking it fails before it can name the option.
+        # A value of the wrong type or shape (e.g. -1 where three numbers are expected)
+        # from a JSON config: validation code unpacking it fails before it can name the
+        # option, so find the option that fails on its own and say what it should be.
+        fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+        for name, value in options.items():
+            try:
+                cls(**{name: value})
+            except (TypeError, ValueError):
+                f = fields[name]
+                default = "" if f.default is dataclasses.MISSING else f", default {f.default!r}"
+                raise ConfigError(
+                    f"{owner}: option {name} = {value!r} is not a valid {f.type} "
+                    f"({exc}{default})"
+                ) from exc
+            except ConfigError:
+                continue
         raise ConfigError(
             f"{owner}: an option has a value of the wrong type ({exc}); "
             f"options given: {dict(options)}"

@@ -10,7 +10,11 @@ is that pose divided component-wise by a fixed scale::
 with ``s_t`` in metres and ``s_θ`` in radians. The action space is ``[-1, 1]³`` in
 float64 (so a pipeline's float64 pose survives the round trip to within one rounding
 step). Actions outside the box are accepted and not clipped: the box says what a
-sensible answer looks like, not what the environment allows.
+sensible answer looks like, not what the environment allows. What the environment
+allows is ``|action| <= MAX_ABS_ACTION`` (1000 times the box) per component: a larger
+answer stands for no physical motion between two scans, and scaled up it would make
+the reward −inf and the drift NaN for the rest of the episode, so it is refused with
+:class:`InvalidActionError` before the episode's state changes.
 """
 
 from __future__ import annotations
@@ -21,7 +25,17 @@ from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.errors import ConfigError, FusionOdomError
 
-__all__ = ["InvalidActionError", "action_space", "action_scale", "decode_action", "encode_pose"]
+__all__ = [
+    "InvalidActionError",
+    "MAX_ABS_ACTION",
+    "action_space",
+    "action_scale",
+    "decode_action",
+    "encode_pose",
+]
+
+#: The largest accepted |component| of a normalised action (the box is ±1).
+MAX_ABS_ACTION = 1000.0
 
 
 class InvalidActionError(FusionOdomError, gymnasium.error.InvalidAction, ValueError):
@@ -56,7 +70,8 @@ def decode_action(action: ArrayLike, scale: NDArray[np.float64]) -> NDArray[np.f
     """Check a normalised action and return the ``(3,)`` pose it stands for (m, m, rad).
 
     Raises:
-        InvalidActionError: the action does not hold exactly 3 finite numbers.
+        InvalidActionError: the action does not hold exactly 3 finite numbers, or one
+            exceeds :data:`MAX_ABS_ACTION`.
     """
     try:
         a = np.asarray(action, dtype=np.float64)
@@ -74,6 +89,11 @@ def decode_action(action: ArrayLike, scale: NDArray[np.float64]) -> NDArray[np.f
         raise InvalidActionError(
             f"action {a.tolist()} is not finite; answer with a finite pose (use 0 for "
             "a component you cannot estimate)"
+        )
+    if np.any(np.abs(a) > MAX_ABS_ACTION):
+        raise InvalidActionError(
+            f"action {a.tolist()} exceeds ±{MAX_ABS_ACTION:g} (the action space is [-1, 1], "
+            f"1 standing for {scale.tolist()}): no vehicle moves that far between two scans"
         )
     return a * scale
 

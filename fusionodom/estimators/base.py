@@ -19,6 +19,14 @@ class Estimator(Protocol):
     estimate. Estimators keep no state between calls except caches (a scan's Cartesian
     image or FFT is computed once and reused when that scan is ``previous`` next time),
     so the result depends only on the two scans and the configuration.
+
+    Time order (one rule for estimators, fusers and the pipeline): ``current`` must be
+    strictly later than ``previous``; otherwise raise
+    :class:`~fusionodom.errors.ScanOrderError` through
+    :func:`fusionodom.core.order.check_scan_order`, never an invalid estimate.
+    An estimator that cannot work without up/down chirp modulation sets the class
+    attribute ``needs_modulation = True``; a pipeline of only such estimators is
+    refused on a log without modulation before the run starts.
     """
 
     name: str

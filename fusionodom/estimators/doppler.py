@@ -37,6 +37,7 @@ from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import gaussian_grid
 from fusionodom.core.options import resolve_config
+from fusionodom.core.order import check_scan_order
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.estimators.velocity import (
@@ -168,6 +169,7 @@ class DopplerEstimator:
     """
 
     name = "doppler"
+    needs_modulation = True  # a Pipeline refuses it alone on a log without up/down chirps
 
     def __init__(self, *, config: DopplerConfig | None = None, **overrides: Any) -> None:
         self.config = resolve_config(DopplerConfig, config, overrides, "doppler estimator")
@@ -194,15 +196,10 @@ class DopplerEstimator:
         """Translation of ``current`` in ``previous``'s frame over their timestamps."""
         if previous is None:
             return invalid_estimate(self.name, "no previous scan")
+        check_scan_order(previous.timestamp, current.timestamp, f"estimator {self.name!r}")
         cur = self.velocity(current)
         if not current.has_doppler:
             return invalid_estimate(self.name, cur.reason)
-        if not current.timestamp > previous.timestamp:
-            return invalid_estimate(
-                self.name,
-                f"scan timestamps must increase (previous {previous.timestamp}, "
-                f"current {current.timestamp})",
-            )
         prev = self.velocity(previous)
         motion = integrate_interval(
             prev, cur, int(previous.timestamp), int(current.timestamp), self.config.accel_std_m_s2

@@ -18,7 +18,9 @@ class Fuser(Protocol):
     estimator name and the time since the previous scan (s). Missing or invalid
     estimates are skipped; with nothing valid the fuser returns an invalid estimate
     (the pipeline then coasts on its motion prior). Stateful fusers (Kalman, pose
-    graph) keep their state between calls until :meth:`reset`.
+    graph) keep their state between calls until :meth:`reset`. A ``dt`` that is not
+    positive breaks the one time-order rule: raise ``ScanOrderError`` through
+    :func:`fusionodom.core.order.check_dt`.
     """
 
     name: str

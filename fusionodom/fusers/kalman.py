@@ -41,7 +41,8 @@ from scipy.stats import chi2
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError, EstimatorError
+from fusionodom.core.order import check_dt
+from fusionodom.errors import ConfigError
 from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD, observed_mask, usable_estimates
 from fusionodom.fusers.twist import exp_jacobian, log_jacobian
 from fusionodom.geometry import exp, log
@@ -201,11 +202,7 @@ class KalmanFuser:
 
     def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
         """Predict over ``dt`` seconds, then update with each usable estimate (gated)."""
-        if not (np.isfinite(dt) and dt > 0):
-            raise EstimatorError(
-                f"fuser {self.name!r} got dt={dt!r} s; dt must be positive "
-                "(scan timestamps must increase)"
-            )
+        check_dt(dt, f"fuser {self.name!r}")  # the one time-order rule (core/order.py)
         cfg = self.config
         kf = self._kf
         kf.predict(Q=np.diag(np.square(cfg.accel_noise)) * dt)

@@ -44,7 +44,8 @@ from numpy.typing import NDArray
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError, EstimatorError
+from fusionodom.core.order import check_dt
+from fusionodom.errors import ConfigError
 from fusionodom.fusers.selection import observed_mask, usable_estimates
 from fusionodom.geometry import exp, log
 from fusionodom.registry import register_fuser
@@ -250,11 +251,7 @@ class PoseGraphFuser:
 
     def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
         """Add scan ``k`` with one factor per usable estimate, solve, return ``X_{k-1}⁻¹ X_k``."""
-        if not (np.isfinite(dt) and dt > 0):
-            raise EstimatorError(
-                f"fuser {self.name!r} got dt={dt!r} s; dt must be positive "
-                "(scan timestamps must increase)"
-            )
+        check_dt(dt, f"fuser {self.name!r}")  # the one time-order rule (core/order.py)
         cfg = self.config
         usable = usable_estimates(estimates, cfg.estimators)
         graph = gtsam.NonlinearFactorGraph()

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError, LogFormatError
+from fusionodom.errors import ConfigError
 
 __all__ = ["RadarConfig", "CHIRP_CONVENTIONS", "CONFIG_FILENAME"]
 
@@ -17,6 +17,10 @@ CONFIG_FILENAME = "radar_config.json"
 #: How the per-azimuth modulation is known: row parity (rows counted from 0),
 #: byte 10 of each row (255 = up, newer Boreas data), no modulation, or detected.
 CHIRP_CONVENTIONS = ("even_up", "odd_up", "byte10", "none", "auto")
+
+
+def _is_number(v: object) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -39,45 +43,37 @@ class RadarConfig:
     chirp: str = "auto"
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.bin_size_m, (int, float)) and self.bin_size_m > 0):
+        if not (_is_number(self.bin_size_m) and 0 < self.bin_size_m < math.inf):
             raise ConfigError(f"bin_size_m must be a positive number, got {self.bin_size_m!r}")
-        if not (isinstance(self.encoder_size, int) and self.encoder_size > 0):
-            raise ConfigError(f"encoder_size must be a positive integer, got {self.encoder_size!r}")
         if not (
-            isinstance(self.doppler_beta_s, (int, float)) and math.isfinite(self.doppler_beta_s)
+            isinstance(self.encoder_size, int)
+            and not isinstance(self.encoder_size, bool)
+            and 0 < self.encoder_size <= 65536  # a uint16 count (bytes 8-9 of each row)
         ):
+            raise ConfigError(
+                f"encoder_size must be a positive integer up to 65536, got {self.encoder_size!r}"
+            )
+        if not (_is_number(self.doppler_beta_s) and math.isfinite(self.doppler_beta_s)):
             raise ConfigError(
                 f"doppler_beta_s must be a finite number, got {self.doppler_beta_s!r}"
             )
-        if not isinstance(self.range_offset_m, (int, float)):
+        if not (_is_number(self.range_offset_m) and math.isfinite(self.range_offset_m)):
             raise ConfigError(f"range_offset_m must be a number, got {self.range_offset_m!r}")
-        if self.chirp not in CHIRP_CONVENTIONS:
+        if not isinstance(self.chirp, str) or self.chirp not in CHIRP_CONVENTIONS:
             raise ConfigError(
                 f"chirp must be one of {', '.join(CHIRP_CONVENTIONS)}; got {self.chirp!r}"
             )
 
     @classmethod
     def load(cls, log_dir: str | Path) -> RadarConfig:
-        """Read ``LOG_DIR/radar_config.json``; defaults when the file is absent."""
-        path = Path(log_dir) / CONFIG_FILENAME
-        if not path.exists():
-            return cls()
-        try:
-            data = json.loads(path.read_text())
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise LogFormatError(f"{path}: not valid JSON ({exc}); fix or delete the file") from exc
-        if not isinstance(data, dict):
-            raise LogFormatError(f"{path}: expected a JSON object with sensor settings")
-        known = {f.name for f in fields(cls)}
-        unknown = sorted(set(data) - known)
-        if unknown:
-            raise LogFormatError(
-                f"{path}: unknown keys {unknown}; allowed keys are {sorted(known)}"
-            )
-        try:
-            return cls(**data)
-        except ConfigError as exc:
-            raise LogFormatError(f"{path}: {exc}") from exc
+        """Read ``LOG_DIR/radar_config.json`` (with its ``"dataset"`` preset, if any).
+
+        Keys the file omits take the preset's values, else the defaults; see
+        :func:`fusionodom.io.datasets.resolve_radar_config` for where each came from.
+        """
+        from fusionodom.io.datasets import resolve_radar_config  # the one reader of the file
+
+        return resolve_radar_config(log_dir).config
 
     def save(self, log_dir: str | Path) -> Path:
         """Write ``LOG_DIR/radar_config.json`` and return its path."""

@@ -56,6 +56,9 @@ class OdometryTable:
         destination: ``(N,)`` int64 timestamps of the earlier scans (µs).
         poses: ``(N, 3)`` float64 ``(x, y, yaw)`` of source in destination (m, rad).
         path: the file it came from.
+        join_columns: the ``(destination, source)`` columns the timestamps came from.
+        columns: the file's header.
+        skipped_rows: ``(line, reason)`` of rows skipped with ``skip_bad``.
 
     """
 
@@ -63,6 +66,9 @@ class OdometryTable:
     destination: NDArray[np.int64]
     poses: NDArray[np.float64]
     path: str | None = None
+    join_columns: tuple[str, str] = ("destination_timestamp", "source_timestamp")
+    columns: tuple[str, ...] = ()
+    skipped_rows: tuple[tuple[int, str], ...] = ()
 
     def __len__(self) -> int:
         return int(self.source.size)
@@ -75,18 +81,25 @@ class OdometryTable:
         }
 
 
+#: Timestamps are int64 microseconds (docs/conventions.md).
+INT64_RANGE = (-(2**63), 2**63 - 1)
+
+
 def _parse_int(value: str, path: Path, line: int, col: str) -> int:
     try:
-        return int(value)
+        v = int(value)
     except ValueError:
-        pass
-    try:
-        f = float(value)
-    except ValueError:
-        raise LogFormatError(f"{path}:{line}: column {col} is not a number: {value!r}") from None
-    if not math.isfinite(f) or f != int(f):
-        raise LogFormatError(f"{path}:{line}: column {col} is not an integer: {value!r}")
-    return int(f)
+        f = _parse_float(value, path, line, col)  # "1.6e15" is an integer too
+        if f != int(f):
+            raise LogFormatError(
+                f"{path}:{line}: column {col} is not an integer: {value!r}"
+            ) from None
+        v = int(f)
+    if not INT64_RANGE[0] <= v <= INT64_RANGE[1]:
+        raise LogFormatError(
+            f"{path}:{line}: column {col} = {value!r} does not fit a 64-bit timestamp (µs)"
+        )
+    return v
 
 
 def _parse_float(value: str, path: Path, line: int, col: str) -> float:
@@ -99,12 +112,16 @@ def _parse_float(value: str, path: Path, line: int, col: str) -> float:
     return f
 
 
-def _read_rows(path: Path, required: tuple[str, ...]) -> tuple[list[str], list[list[str]]]:
+def _read_rows(
+    path: Path, required: tuple[str, ...], bad: list[tuple[int, str]] | None = None
+) -> tuple[list[str], list[tuple[int, list[str]]]]:
+    """Header and ``(line, fields)`` rows; short/long rows raise, or go to ``bad``."""
     try:
-        with path.open(newline="") as fh:
+        # utf-8-sig: spreadsheets often save CSVs with a byte-order mark before the header.
+        with path.open(newline="", encoding="utf-8-sig") as fh:
             reader = csv.reader(fh)
             header = [h.strip() for h in next(reader, [])]
-            rows = [r for r in reader if r and any(c.strip() for c in r)]
+            rows = [(reader.line_num, r) for r in reader if r and any(c.strip() for c in r)]
     except OSError as exc:
         raise LogFormatError(f"{path}: cannot read ({exc.strerror})") from exc
     except (UnicodeDecodeError, csv.Error) as exc:
@@ -112,36 +129,82 @@ def _read_rows(path: Path, required: tuple[str, ...]) -> tuple[list[str], list[l
     missing = [c for c in required if c not in header]
     if missing:
         raise LogFormatError(
-            f"{path}: missing columns {missing}; expected a header with {', '.join(required)}"
+            f"{path}: missing columns {missing} (found {header}); expected a header with "
+            f"{', '.join(required)}"
         )
-    for i, r in enumerate(rows):
+    kept = []
+    for line, r in rows:
         if len(r) != len(header):
-            raise LogFormatError(f"{path}:{i + 2}: {len(r)} fields, the header has {len(header)}")
-    return header, rows
+            msg = f"{path}:{line}: {len(r)} fields, the header has {len(header)}"
+            if bad is None:
+                raise LogFormatError(msg)
+            bad.append((line, msg))
+            continue
+        kept.append((line, r))
+    return header, kept
 
 
-def read_odometry_csv(path: str | Path) -> OdometryTable:
+def read_odometry_csv(path: str | Path, *, skip_bad: bool = False) -> OdometryTable:
     """Read an Oxford-format odometry CSV.
 
     Joins on ``source_radar_timestamp``/``destination_radar_timestamp`` when present
-    (real Oxford files), else on the first two columns.
+    (real Oxford files), else on the first two columns. A UTF-8 byte-order mark is
+    accepted; rows repeating a scan pair are dropped when identical and an error when
+    they disagree (the later one would otherwise win silently).
+
+    Args:
+        path: the CSV file.
+        skip_bad: skip (and count in :attr:`OdometryTable.skipped_rows`) rows that are
+            short, non-numeric, non-finite or conflicting, instead of raising.
+
+    Raises:
+        LogFormatError: a bad row (naming file and line) unless ``skip_bad``.
     """
     p = Path(path)
-    header, rows = _read_rows(p, _REQUIRED)
+    bad: list[tuple[int, str]] | None = [] if skip_bad else None
+    header, rows = _read_rows(p, _REQUIRED, bad)
     idx = {h: i for i, h in enumerate(header)}
     use_radar = "source_radar_timestamp" in idx and "destination_radar_timestamp" in idx
     scol = "source_radar_timestamp" if use_radar else "source_timestamp"
     dcol = "destination_radar_timestamp" if use_radar else "destination_timestamp"
-    n = len(rows)
-    src = np.empty(n, dtype=np.int64)
-    dst = np.empty(n, dtype=np.int64)
-    poses = np.empty((n, 3))
-    for i, r in enumerate(rows):
-        line = i + 2
-        src[i] = _parse_int(r[idx[scol]], p, line, scol)
-        dst[i] = _parse_int(r[idx[dcol]], p, line, dcol)
-        poses[i] = [_parse_float(r[idx[c]], p, line, c) for c in ("x", "y", "yaw")]
-    return OdometryTable(source=src, destination=dst, poses=poses, path=str(p))
+    seen: dict[tuple[int, int], tuple[int, tuple[float, float, float]]] = {}
+    conflicts: set[tuple[int, int]] = set()
+    for line, r in rows:
+        try:
+            s_ = _parse_int(r[idx[scol]], p, line, scol)
+            d_ = _parse_int(r[idx[dcol]], p, line, dcol)
+            pose = tuple(_parse_float(r[idx[c]], p, line, c) for c in ("x", "y", "yaw"))
+        except LogFormatError as exc:
+            if bad is None:
+                raise
+            bad.append((line, str(exc)))
+            continue
+        key = (d_, s_)
+        if key in seen:
+            first_line, first_pose = seen[key]
+            if first_pose != pose:
+                msg = (
+                    f"{p}:{line}: scan pair {d_} -> {s_} already has a different pose on line "
+                    f"{first_line} ({list(first_pose)} vs {list(pose)}); keep one of the rows"
+                )
+                if bad is None:
+                    raise LogFormatError(msg)
+                bad.append((line, msg))
+                conflicts.add(key)
+            continue
+        seen[key] = (line, pose)  # type: ignore[assignment]
+    for key in conflicts:  # with skip_bad, a contested pair is dropped altogether
+        bad.append((seen.pop(key)[0], f"{p}: scan pair {key[0]} -> {key[1]} is contested"))  # type: ignore[union-attr]
+    keys = list(seen)
+    return OdometryTable(
+        source=np.array([k[1] for k in keys], dtype=np.int64),
+        destination=np.array([k[0] for k in keys], dtype=np.int64),
+        poses=np.array([seen[k][1] for k in keys], dtype=np.float64).reshape(-1, 3),
+        path=str(p),
+        join_columns=(dcol, scol),
+        columns=tuple(header),
+        skipped_rows=tuple(sorted(bad or ())),
+    )
 
 
 def write_odometry_csv(
@@ -206,14 +269,11 @@ def read_velocity_csv(path: str | Path) -> VelocityTable:
     header, rows = _read_rows(p, VELOCITY_COLUMNS)
     idx = {h: i for i, h in enumerate(header)}
     ts = np.array(
-        [_parse_int(r[idx["timestamp"]], p, i + 2, "timestamp") for i, r in enumerate(rows)],
+        [_parse_int(r[idx["timestamp"]], p, line, "timestamp") for line, r in rows],
         dtype=np.int64,
     )
     vel = np.array(
-        [
-            [_parse_float(r[idx[c]], p, i + 2, c) for c in VELOCITY_COLUMNS[1:]]
-            for i, r in enumerate(rows)
-        ]
+        [[_parse_float(r[idx[c]], p, line, c) for c in VELOCITY_COLUMNS[1:]] for line, r in rows]
     ).reshape(-1, 3)
     return VelocityTable(timestamps=ts, velocity=vel, path=str(p))
 

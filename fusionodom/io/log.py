@@ -7,6 +7,7 @@ Layout (Oxford Radar RobotCar, with RDD-style extras)::
       radar/<timestamp_us>.png  one polar scan per file
       radar_config.json         optional sensor settings (RadarConfig)
       gt/radar_odometry.csv     optional relative poses (Oxford columns)
+      applanix/radar_poses.csv  optional Boreas poses per scan (used without gt/)
       gt/velocity.csv           optional ego body velocity per scan
 
 Scans are read one at a time, so iterating an hour-long log keeps memory flat.
@@ -15,6 +16,7 @@ Scans are read one at a time, so iterating an hour-long log keeps memory flat.
 from __future__ import annotations
 
 import logging
+from collections import Counter
 from collections.abc import Iterator
 from dataclasses import dataclass
 from functools import cached_property
@@ -24,9 +26,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
-from fusionodom.core.scan import CHIRP_DOWN, CHIRP_UP
 from fusionodom.errors import LogFormatError
+from fusionodom.io.boreas_poses import BOREAS_POSES_FILE, read_boreas_radar_poses
 from fusionodom.io.config import RadarConfig
+from fusionodom.io.datasets import PRESETS, resolve_radar_config
 from fusionodom.io.ground_truth import (
     OdometryTable,
     VelocityTable,
@@ -34,8 +37,16 @@ from fusionodom.io.ground_truth import (
     read_velocity_csv,
 )
 from fusionodom.io.polar_png import PolarRows, read_polar_png
+from fusionodom.io.scan_rows import chirp_from_convention, flags_alternate, scan_from_rows
 
-__all__ = ["RadarLog", "scan_from_rows", "chirp_from_convention", "is_log_dir"]
+__all__ = [
+    "RadarLog",
+    "ChirpCheck",
+    "scan_from_rows",
+    "chirp_from_convention",
+    "is_log_dir",
+    "INCOMPLETE_MARKER",
+]
 
 log = logging.getLogger(__name__)
 
@@ -43,76 +54,12 @@ TIMESTAMPS_FILE = "radar.timestamps"
 RADAR_DIR = "radar"
 ODOMETRY_FILE = "gt/radar_odometry.csv"
 VELOCITY_FILE = "gt/velocity.csv"
-
-
-def chirp_from_convention(convention: str, flags: NDArray[np.uint8]) -> NDArray[np.int8]:
-    """Per-row chirp (+1 up, −1 down, 0 unknown) for a resolved convention."""
-    n = flags.size
-    rows = np.arange(n)
-    if convention == "even_up":
-        return np.where(rows % 2 == 0, CHIRP_UP, CHIRP_DOWN).astype(np.int8)
-    if convention == "odd_up":
-        return np.where(rows % 2 == 1, CHIRP_UP, CHIRP_DOWN).astype(np.int8)
-    if convention == "byte10":
-        return np.where(flags == 255, CHIRP_UP, CHIRP_DOWN).astype(np.int8)
-    return np.zeros(n, dtype=np.int8)
-
-
-def _flags_alternate(flags: NDArray[np.uint8]) -> bool:
-    """Whether byte 10 alternates 0/255 row by row (a chirp flag, not a valid flag)."""
-    f = np.asarray(flags)
-    return bool(f.size >= 2 and np.all(np.isin(f, (0, 255))) and np.all(f[1:] != f[:-1]))
-
-
-def scan_from_rows(
-    rows: PolarRows,
-    config: RadarConfig,
-    timestamp: int,
-    source: str | None = None,
-    chirp_convention: str | None = None,
-) -> RadarScan:
-    """Build a :class:`RadarScan` from raw PNG rows and a log's config.
-
-    Args:
-        rows: the decoded PNG.
-        config: the log's sensor settings.
-        timestamp: the scan's timestamp (µs), i.e. its file name.
-        source: where the rows came from (for messages).
-        chirp_convention: the resolved convention when ``config.chirp`` is ``auto``;
-            ``None`` resolves ``auto`` from byte 10 only (alternating → byte10, else none).
-
-    """
-    where = source or str(timestamp)
-    d = np.diff(rows.timestamps)
-    if np.any(d < 0):
-        k = int(np.flatnonzero(d < 0)[0])
-        raise LogFormatError(
-            f"{where}: azimuth timestamps go backwards at row {k + 1} "
-            f"({rows.timestamps[k]} → {rows.timestamps[k + 1]}); the file is corrupt"
-        )
-    if np.any(rows.encoder >= config.encoder_size):
-        raise LogFormatError(
-            f"{where}: encoder counts up to {int(rows.encoder.max())} exceed encoder_size "
-            f"{config.encoder_size}; set encoder_size in radar_config.json"
-        )
-    conv = config.chirp
-    if conv == "auto":
-        conv = chirp_convention or ("byte10" if _flags_alternate(rows.flags) else "none")
-    azimuths = rows.encoder.astype(np.float64) / config.encoder_size * 2.0 * np.pi
-    return RadarScan(
-        power=rows.power,
-        azimuths=azimuths,
-        timestamps=rows.timestamps,
-        chirp=chirp_from_convention(conv, rows.flags),
-        bin_size_m=float(config.bin_size_m),
-        range_offset_m=float(config.range_offset_m),
-        doppler_beta_s=float(config.doppler_beta_s),
-        timestamp=int(timestamp),
-        source=source,
-        encoder=rows.encoder,
-        flags=rows.flags,
-        encoder_size=config.encoder_size,
-    )
+#: Present while a :class:`~fusionodom.io.LogWriter` is writing; left behind if it stops.
+INCOMPLETE_MARKER = ".fusionodom-incomplete"
+#: How many leading scans vote on the log's scan shape.
+SHAPE_VOTERS = 5
+#: How many leading scans are searched for a zig-zag to check a declared parity.
+PARITY_PROBES = 5
 
 
 def is_log_dir(path: str | Path) -> bool:
@@ -139,6 +86,30 @@ class ChirpResolution:
     how: str
 
 
+@dataclass(frozen=True)
+class ChirpCheck:
+    """A declared chirp parity compared with what the zig-zag detector sees.
+
+    Attributes:
+        declared: the parity the config declares (``even_up``/``odd_up``/``byte10``
+            resolved to a parity).
+        detected: the detector's parity on the first moving scan, or ``"none"``.
+        scan: index of the scan that decided, or ``None`` when no scan showed motion.
+        t_stat: the detector's t statistic.
+
+    """
+
+    declared: str
+    detected: str
+    scan: int | None
+    t_stat: float
+
+    @property
+    def agrees(self) -> bool:
+        """False only when the detector found the opposite parity."""
+        return self.detected == "none" or self.detected == self.declared
+
+
 class RadarLog:
     """A lazy, indexable view of a log directory.
 
@@ -152,19 +123,51 @@ class RadarLog:
 
     """
 
-    def __init__(self, path: str | Path, *, config: RadarConfig | None = None) -> None:
+    def __init__(
+        self,
+        path: str | Path,
+        *,
+        config: RadarConfig | None = None,
+        dataset: str | None = None,
+        skip_bad_gt: bool = False,
+    ) -> None:
         self.path = Path(path)
+        if not self.path.exists():
+            raise LogFormatError(f"{self.path}: does not exist; give the path of a radar log")
         if not self.path.is_dir():
             raise LogFormatError(f"{self.path}: not a directory; give the path of a radar log")
+        if (self.path / INCOMPLETE_MARKER).exists():
+            raise LogFormatError(
+                f"{self.path}: incomplete log (writing it was interrupted, {INCOMPLETE_MARKER} "
+                "is still there); write it again (e.g. fusionodom simulate ... --force)"
+            )
         if not is_log_dir(self.path):
             raise LogFormatError(
                 f"{self.path}: not a radar log (no {TIMESTAMPS_FILE} and no {RADAR_DIR}/*.png)"
             )
-        self.config = config if config is not None else RadarConfig.load(self.path)
         self.timestamps, self.invalid_listed = self._read_timestamps()
         if self.timestamps.size == 0:
             raise LogFormatError(f"{self.path}: the log lists no valid scans")
-        self._shape: tuple[int, int] | None = None
+        #: Messages about the log a user must see (e.g. "defaults were used").
+        self.warnings: list[str] = []
+        if config is not None:
+            self.config = config
+            self.config_sources = dict.fromkeys(config.__dataclass_fields__, "given in code")
+            self.dataset = dataset
+        else:
+            res = resolve_radar_config(
+                self.path, dataset=dataset, first_timestamp_us=int(self.timestamps[0])
+            )
+            self.config, self.config_sources, self.dataset = (
+                res.config,
+                dict(res.sources),
+                res.dataset,
+            )
+            hint = self._preset_hint() if res.warnings else None
+            self.warnings.extend(f"{w}{hint or ''}" for w in res.warnings)
+            for w in self.warnings:  # the CLI prints these as WARNING: lines
+                log.info("%s", w)
+        self.skip_bad_gt = skip_bad_gt
         self.skipped: list[tuple[int, str]] = []
 
     # ----------------------------------------------------------------- listing
@@ -176,9 +179,9 @@ class RadarLog:
                 try:
                     stems.append(int(f.stem))
                 except ValueError:
-                    raise LogFormatError(
-                        f"{f}: scan files must be named <timestamp_us>.png"
-                    ) from None
+                    stems.append(-1)
+                if not 0 <= stems[-1] < 2**63:
+                    raise LogFormatError(f"{f}: scan files must be named <timestamp_us>.png")
             return np.array(sorted(stems), dtype=np.int64), 0
         ts: list[int] = []
         invalid = 0
@@ -194,9 +197,12 @@ class RadarLog:
                 t = int(parts[0])
                 valid = int(parts[1]) if len(parts) > 1 else 1
             except ValueError:
+                t, valid = -1, -1
+            if len(parts) > 2 or valid not in (0, 1) or not 0 <= t < 2**63:
                 raise LogFormatError(
-                    f"{tfile}:{n}: expected '<timestamp_us> <valid>', got {line!r}"
-                ) from None
+                    f"{tfile}:{n}: expected '<timestamp_us> <valid>' (a non-negative 64-bit "
+                    f"integer, then 0 or 1), got {line!r}"
+                )
             if valid == 0:
                 invalid += 1
                 continue
@@ -225,9 +231,9 @@ class RadarLog:
         """How this log's per-row modulation is known (``auto`` is detected once)."""
         conf = self.config.chirp
         if conf != "auto":
-            return ChirpResolution(conf, conf, "set in radar_config.json")
-        first = self._read_rows(0)
-        if _flags_alternate(first.flags):
+            return ChirpResolution(conf, conf, f"set by {self.config_sources['chirp']}")
+        first = next(self._readable_rows(SHAPE_VOTERS), None)  # a corrupt scan 0 is skipped
+        if first is not None and flags_alternate(first.flags):
             return ChirpResolution("auto", "byte10", "byte 10 alternates 0/255: a chirp flag")
         from fusionodom.radar.zigzag import detect_chirp
 
@@ -270,6 +276,38 @@ class RadarLog:
             raise LogFormatError(f"{path}: listed in {TIMESTAMPS_FILE} but missing")
         return read_polar_png(path)
 
+    def _preset_hint(self) -> str | None:
+        """A guess of the dataset from the log's layout, for the "defaults used" warning."""
+        if (self.path / BOREAS_POSES_FILE).is_file():
+            return f" ({BOREAS_POSES_FILE} is there: a Boreas sequence? --dataset boreas)"
+        for name, preset in PRESETS.items():
+            if preset.shape is not None and preset.shape == self.shape and name != "sim":
+                shape = f"{self.shape[0]} × {self.shape[1]}"
+                return f" ({shape} scans, as in {preset.title}: --dataset {name}?)"
+        return None
+
+    def _readable_rows(self, n: int) -> Iterator[PolarRows]:
+        """The rows of those of the first ``n`` scans that can be read."""
+        for i in range(min(n, len(self))):
+            try:
+                yield self._read_rows(i)
+            except LogFormatError:
+                continue
+
+    @cached_property
+    def shape(self) -> tuple[int, int] | None:
+        """``(azimuths, bins)`` of this log's scans: the majority of the first few.
+
+        One odd first scan (a wrong-width PNG) must not make every good scan "corrupt",
+        so the first :data:`SHAPE_VOTERS` readable scans vote; ties go to the earliest.
+        ``None`` when none of them can be read.
+        """
+        shapes = [tuple(r.power.shape) for r in self._readable_rows(SHAPE_VOTERS)]
+        if not shapes:
+            return None
+        votes = Counter(shapes)
+        return max(votes, key=lambda k: (votes[k], -shapes.index(k)))  # type: ignore[return-value]
+
     def __getitem__(self, i: int) -> RadarScan:
         n = len(self)
         if not -n <= i < n:
@@ -278,12 +316,11 @@ class RadarLog:
         rows = self._read_rows(i)
         path = self.scan_path(i)
         shape = rows.power.shape
-        if self._shape is None:
-            self._shape = shape
-        elif shape != self._shape:
+        expected = self.shape
+        if expected is not None and shape != expected:
             raise LogFormatError(
                 f"{path}: {shape[0]} azimuths × {shape[1]} bins, but this log's scans are "
-                f"{self._shape[0]} × {self._shape[1]}; the file is corrupt or from another sensor"
+                f"{expected[0]} × {expected[1]}; the file is corrupt or from another sensor"
             )
         resolved = self.chirp.resolved
         return scan_from_rows(rows, self.config, int(self.timestamps[i]), str(path), resolved)
@@ -292,8 +329,11 @@ class RadarLog:
         for i in range(len(self)):
             yield self[i]
 
-    def scans(self, *, skip_corrupt: bool = True) -> Iterator[tuple[int, RadarScan]]:
-        """Yield ``(index, scan)``; corrupt scans are logged, counted in :attr:`skipped`.
+    def items(self, *, skip_corrupt: bool = True) -> Iterator[tuple[int, RadarScan | None, str]]:
+        """Yield ``(index, scan, "")``, or ``(index, None, reason)`` for an unreadable scan.
+
+        Changes nothing on the log (several readers may iterate it); :meth:`scans` is
+        the variant that records skips in :attr:`skipped`.
 
         Args:
             skip_corrupt: when ``False`` a corrupt scan raises :class:`LogFormatError`.
@@ -305,17 +345,88 @@ class RadarLog:
             except LogFormatError as exc:
                 if not skip_corrupt:
                     raise
-                self.skipped.append((i, str(exc)))
-                log.warning("skipping scan %d: %s", i, exc)
+                yield i, None, str(exc)
+                continue
+            yield i, scan, ""
+
+    def scans(self, *, skip_corrupt: bool = True) -> Iterator[tuple[int, RadarScan]]:
+        """Yield ``(index, scan)``; corrupt scans are logged, counted in :attr:`skipped`.
+
+        Args:
+            skip_corrupt: when ``False`` a corrupt scan raises :class:`LogFormatError`.
+
+        """
+        for i, scan, reason in self.items(skip_corrupt=skip_corrupt):
+            if scan is None:
+                self.skipped.append((i, reason))
+                log.warning("skipping scan %d: %s", i, reason)
                 continue
             yield i, scan
 
     # ------------------------------------------------------------- ground truth
     @cached_property
     def odometry(self) -> OdometryTable | None:
-        """The ground-truth table, or ``None`` when the log has none."""
+        """The ground-truth table, or ``None`` when the log has none.
+
+        Oxford's ``gt/radar_odometry.csv`` when present, else Boreas's
+        ``applanix/radar_poses.csv`` turned into relative poses. Bad rows raise a
+        :class:`LogFormatError` naming file and line, unless the log was opened with
+        ``skip_bad_gt=True`` (then they are counted in ``odometry.skipped_rows``).
+        """
         p = self.path / ODOMETRY_FILE
-        return read_odometry_csv(p) if p.is_file() else None
+        if p.is_file():
+            return read_odometry_csv(p, skip_bad=self.skip_bad_gt)
+        b = self.path / BOREAS_POSES_FILE
+        if b.is_file():
+            return read_boreas_radar_poses(b, skip_bad=self.skip_bad_gt)
+        return None
+
+    @property
+    def gt_problem(self) -> str | None:
+        """Why a ground-truth file that exists scores nothing, or ``None``."""
+        table = self.odometry
+        if table is None or self.gt_count > 0 or len(self) < 2:
+            return None
+        return (
+            f"{table.path}: {len(table)} rows, but none joins two consecutive scans of this "
+            f"log (joined on columns {table.join_columns[0]} -> {table.join_columns[1]}; the "
+            f"file has columns {list(table.columns)}); scan names are the radar timestamps, "
+            "so Oxford files need source_radar_timestamp and destination_radar_timestamp"
+        )
+
+    @cached_property
+    def chirp_check(self) -> ChirpCheck | None:
+        """A declared parity checked against the zig-zag detector on the first scans.
+
+        The first of the first :data:`PARITY_PROBES` scans whose zig-zag is significant
+        decides. ``None`` when nothing was declared (``auto`` or ``none``). A declared parity that
+        contradicts the data reverses every Doppler velocity (the car drives backwards),
+        so callers warn, or refuse under ``--strict``, when :attr:`ChirpCheck.agrees` is
+        false.
+        """
+        conf = self.config.chirp
+        if conf in ("auto", "none"):
+            return None
+        from fusionodom.radar.zigzag import detect_chirp
+
+        declared = conf
+        for i in range(min(PARITY_PROBES, len(self))):
+            try:
+                rows = self._read_rows(i)
+                scan = scan_from_rows(
+                    rows, self.config, int(self.timestamps[i]), str(self.scan_path(i)), "none"
+                )
+            except LogFormatError:
+                continue
+            if conf == "byte10":
+                up = np.flatnonzero(rows.flags == 255)
+                declared = "none" if up.size == 0 else ("even_up" if up[0] % 2 == 0 else "odd_up")
+            det = detect_chirp(scan)
+            # The first scan with a significant zig-zag decides (detection costs ~1 s on a
+            # full-size scan, so a moving log is checked on one or two scans).
+            if det.convention != "none":
+                return ChirpCheck(declared, det.convention, i, float(det.t_stat))
+        return ChirpCheck(declared, "none", None, 0.0)
 
     @cached_property
     def velocity(self) -> VelocityTable | None:

@@ -13,12 +13,18 @@ from fusionodom.core import RadarScan
 from fusionodom.errors import OutputExistsError
 from fusionodom.io.config import CONFIG_FILENAME, RadarConfig
 from fusionodom.io.ground_truth import write_odometry_csv, write_velocity_csv
-from fusionodom.io.log import ODOMETRY_FILE, RADAR_DIR, TIMESTAMPS_FILE, VELOCITY_FILE
+from fusionodom.io.log import (
+    INCOMPLETE_MARKER,
+    ODOMETRY_FILE,
+    RADAR_DIR,
+    TIMESTAMPS_FILE,
+    VELOCITY_FILE,
+)
 from fusionodom.io.polar_png import PolarRows, write_polar_png
 
 __all__ = ["LogWriter", "rows_of_scan"]
 
-_LOG_ENTRIES = (RADAR_DIR, TIMESTAMPS_FILE, CONFIG_FILENAME, "gt")
+_LOG_ENTRIES = (RADAR_DIR, TIMESTAMPS_FILE, CONFIG_FILENAME, "gt", INCOMPLETE_MARKER)
 
 
 def rows_of_scan(scan: RadarScan) -> PolarRows:
@@ -38,6 +44,11 @@ class LogWriter:
     Refuses a directory that already holds a log unless ``force=True``, in which case
     only the log's own entries (radar/, radar.timestamps, radar_config.json, gt/) are
     replaced; other files in the directory are left alone.
+
+    Until the writer is closed without an error, the directory holds a marker file
+    (:data:`~fusionodom.io.log.INCOMPLETE_MARKER`), and :class:`RadarLog` refuses it as
+    an incomplete log: an interrupted simulation (Ctrl-C, a crash, a killed process)
+    never looks like a normal, shorter log.
 
     Args:
         path: the log directory to create.
@@ -59,6 +70,8 @@ class LogWriter:
             target = self.path / e
             shutil.rmtree(target) if target.is_dir() else target.unlink()
         (self.path / RADAR_DIR).mkdir(parents=True, exist_ok=True)
+        self._marker = self.path / INCOMPLETE_MARKER
+        self._marker.write_text("a LogWriter is writing this log (or was interrupted)\n")
         config.save(self.path)
         self._ts = (self.path / TIMESTAMPS_FILE).open("w")
         self._last: int | None = None
@@ -91,10 +104,16 @@ class LogWriter:
             self.path / VELOCITY_FILE, np.asarray(timestamps), np.asarray(velocity)
         )
 
-    def close(self) -> None:
-        """Flush radar.timestamps."""
+    def close(self, *, complete: bool = True) -> None:
+        """Flush radar.timestamps; with ``complete`` the log is marked finished.
+
+        Args:
+            complete: remove the "incomplete" marker (``False`` when writing failed).
+        """
         if not self._ts.closed:
             self._ts.close()
+        if complete:
+            self._marker.unlink(missing_ok=True)
 
     def __enter__(self) -> LogWriter:
         return self
@@ -105,4 +124,5 @@ class LogWriter:
         exc: BaseException | None,
         tb: TracebackType | None,
     ) -> None:
-        self.close()
+        # An exception (KeyboardInterrupt included) leaves the marker: the log is partial.
+        self.close(complete=exc_type is None)

@@ -10,6 +10,7 @@ from types import MappingProxyType
 from typing import Any
 
 from fusionodom.errors import ConfigError
+from fusionodom.io.datasets import preset_names
 
 __all__ = ["PipelineConfig", "PRIORS"]
 
@@ -28,6 +29,8 @@ class PipelineConfig:
         fuser_options: keyword options for the fuser's constructor.
         prior: motion prior used to coast: ``constant-velocity`` repeats the last
             fused velocity, ``zero`` assumes no motion.
+        dataset: a dataset preset (``oxford``, ``boreas``, ``rdd``, ``sim``) for logs
+            without ``radar_config.json`` (docs/datasets.md); ``--dataset`` overrides it.
 
     """
 
@@ -36,6 +39,7 @@ class PipelineConfig:
     estimator_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fuser_options: Mapping[str, Any] = field(default_factory=dict)
     prior: str = "constant-velocity"
+    dataset: str | None = None
 
     def __post_init__(self) -> None:
         ests = self.estimators
@@ -48,11 +52,26 @@ class PipelineConfig:
             raise ConfigError(f"estimator names repeat: {list(ests)}")
         if self.prior not in PRIORS:
             raise ConfigError(f"prior must be one of {PRIORS}, got {self.prior!r}")
+        if self.dataset is not None and self.dataset not in preset_names():
+            raise ConfigError(
+                f"dataset must be one of {', '.join(preset_names())}, got {self.dataset!r}"
+            )
         unknown = set(self.estimator_options) - set(ests)
         if unknown:
             raise ConfigError(
                 f"estimator_options for {sorted(unknown)}, which are not in estimators {list(ests)}"
             )
+        fuser_options = dict(self.fuser_options)
+        if self.fuser == "none" and "source" not in fuser_options:
+            # 'none' passes one estimator through: with one, it is that one; with several,
+            # silently taking a default would run the others for nothing.
+            if len(ests) > 1:
+                raise ConfigError(
+                    f"fuser 'none' passes one estimator through, but {list(ests)} are "
+                    'configured; name it (fuser_options {"source": ...}) or give one estimator'
+                )
+            fuser_options["source"] = ests[0]
+        object.__setattr__(self, "fuser_options", fuser_options)
         object.__setattr__(self, "estimators", ests)
         object.__setattr__(
             self,
@@ -90,7 +109,7 @@ class PipelineConfig:
         p = Path(path)
         try:
             data = json.loads(p.read_text())
-        except (OSError, json.JSONDecodeError) as exc:
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise ConfigError(f"{p}: cannot read a JSON pipeline config ({exc})") from exc
         if not isinstance(data, dict):
             raise ConfigError(f"{p}: expected a JSON object")
@@ -104,6 +123,7 @@ class PipelineConfig:
             "estimator_options": {k: dict(v) for k, v in self.estimator_options.items()},
             "fuser_options": dict(self.fuser_options),
             "prior": self.prior,
+            "dataset": self.dataset,
         }
 
 

@@ -27,7 +27,9 @@ def evaluate(
     Returns:
         :meth:`fusionodom.metrics.OdometryMetrics.details`: the ``metrics.json`` keys
         (``translation_error_pct``, ``rotation_error_deg_per_km``,
-        ``catastrophic_frames``, ``frames``) first, then drift, RPE and a ``note``.
+        ``catastrophic_frames``, ``frames``) first, then drift, RPE and a ``note``, then
+        ``matched_frames`` (pairs both have), ``ground_truth_frames`` and
+        ``scored_frames`` (the longest unbroken run of matched pairs).
     """
     ts_est = estimate.timestamps
     keys, ref, oth = align_relative(ground_truth, estimate)
@@ -43,6 +45,11 @@ def evaluate(
     best = max(runs, key=len)
     cfg = MetricsConfig(step=step, catastrophic_tx_m=catastrophic_m)
     out = evaluate_relative(ref[best], oth[best], cfg).details()
+    # How much of the ground truth the estimate covered (a partial estimate is scored,
+    # never silently taken for the whole).
+    out["matched_frames"] = int(keys.size)
+    out["ground_truth_frames"] = int(np.sum(np.all(np.isfinite(ground_truth.relative), axis=1)))
+    out["scored_frames"] = int(best.size)
     if len(runs) > 1:
         extra = (
             f"ground truth covers {keys.size} pairs in {len(runs)} unbroken runs; "

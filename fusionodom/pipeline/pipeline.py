@@ -13,6 +13,7 @@ import logging
 import time
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
+from os import PathLike
 from typing import Any
 
 import numpy as np
@@ -20,13 +21,15 @@ from numpy.typing import NDArray
 from tqdm.auto import tqdm
 
 from fusionodom.core import Estimate, RadarScan
-from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.errors import ConfigError, LogFormatError
+from fusionodom.core.order import check_scan_order
+from fusionodom.errors import ConfigError
 from fusionodom.estimators.base import Estimator
 from fusionodom.fusers.base import Fuser
+from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD
 from fusionodom.geometry import compose, inverse
 from fusionodom.io import RadarLog
 from fusionodom.pipeline.config import PRIORS, PipelineConfig
+from fusionodom.pipeline.health import reason_key
 from fusionodom.pipeline.trajectory import Trajectory
 from fusionodom.registry import create_estimator, create_fuser
 
@@ -34,8 +37,6 @@ __all__ = ["Pipeline", "PipelineStep"]
 
 log = logging.getLogger(__name__)
 
-#: A fused component with at least this variance is treated as unobserved.
-_UNOBSERVED = 0.1 * UNOBSERVED_VARIANCE
 _AXES = ("tx", "ty", "theta")
 
 
@@ -131,6 +132,22 @@ class Pipeline:
         fuser = create_fuser(config.fuser, **dict(config.fuser_options))
         return cls(estimators=ests, fuser=fuser, prior=config.prior)
 
+    def check_log(self, log_: RadarLog) -> None:
+        """Refuse a log none of the estimators can work on, before any scan is processed.
+
+        Raises:
+            ConfigError: every estimator needs up/down chirp modulation
+                (``needs_modulation``) and the log has none.
+        """
+        needy = [n for n, e in self.estimators.items() if getattr(e, "needs_modulation", False)]
+        if needy and len(needy) == len(self.estimators) and log_.chirp.resolved == "none":
+            raise ConfigError(
+                f"estimator(s) {needy} need alternating up/down chirps, but {log_.path} has no "
+                f"modulation ({log_.chirp.how}); every frame would coast on the prior. Add an "
+                "estimator that works without it (e.g. --estimators correlative), or set chirp "
+                "in radar_config.json if the sensor does alternate"
+            )
+
     # ------------------------------------------------------------------ state
     def reset(self) -> None:
         """Start a new sequence: forget the previous scan and the fuser's state."""
@@ -164,12 +181,9 @@ class Pipeline:
                 None,
                 timing_s={"total": time.perf_counter() - t_start},
             )
-        dt = (scan.timestamp - prev.timestamp) / 1e6
-        if not dt > 0:
-            raise ConfigError(
-                f"scan {scan.source or scan.timestamp} is not later than the previous scan "
-                f"({prev.timestamp} µs); scans must be given in time order"
-            )
+        dt = check_scan_order(
+            prev.timestamp, scan.timestamp, f"scan {scan.source or scan.timestamp}"
+        )
         estimates: dict[str, Estimate] = {}
         timing: dict[str, float] = {}
         for name, est in self.estimators.items():
@@ -198,7 +212,7 @@ class Pipeline:
             return prior, _AXES
         mean = fused.mean.copy()
         var = np.diag(fused.cov)
-        unobserved = var >= _UNOBSERVED
+        unobserved = var >= UNOBSERVED_THRESHOLD  # the fusers' rule, defined once
         mean[unobserved] = prior[unobserved]
         return mean, tuple(a for a, u in zip(_AXES, unobserved, strict=True) if u)
 
@@ -220,7 +234,7 @@ class Pipeline:
     # --------------------------------------------------------------------- run
     def run(
         self,
-        scans: RadarLog | Iterable[RadarScan],
+        scans: RadarLog | str | PathLike | Iterable[RadarScan],
         *,
         progress: bool = True,
         skip_corrupt: bool = True,
@@ -235,7 +249,8 @@ class Pipeline:
         only listed).
 
         Args:
-            scans: a :class:`~fusionodom.io.RadarLog` or an iterable of scans.
+            scans: a :class:`~fusionodom.io.RadarLog`, a log directory's path, or an
+                iterable of scans. A log is first checked with :meth:`check_log`.
             progress: show a progress bar with scans per second.
             skip_corrupt: skip unreadable scans of a log instead of raising.
             max_scans: stop after this many scans.
@@ -247,7 +262,10 @@ class Pipeline:
                 f"max_scans (--max-scans) must be a positive integer, got {max_scans!r}"
             )
         self.reset()
+        if not isinstance(scans, RadarLog) and isinstance(scans, (str, PathLike)):
+            scans = RadarLog(scans)  # a path given for a log
         if isinstance(scans, RadarLog):
+            self.check_log(scans)
             total = len(scans) if max_scans is None else min(max_scans, len(scans))
             source = self._log_items(scans, skip_corrupt)
         else:
@@ -258,7 +276,9 @@ class Pipeline:
         per_est: dict[str, list[NDArray[np.float64]]] = {n: [] for n in self.estimators}
         stds: list[NDArray[np.float64]] = []
         coasted: list[bool] = []
+        bridged: list[bool] = []
         skipped: list[tuple[int, str]] = []
+        reasons: dict[str, dict[str, list]] = {n: {} for n in self.estimators}  # key: [example, n]
         nan3 = np.full(3, np.nan)
         bar = tqdm(total=total, unit="scan", desc=self.name, disable=not progress, leave=False)
         try:
@@ -279,6 +299,7 @@ class Pipeline:
                         v.append(nan3)
                     stds.append(nan3)
                     coasted.append(True)
+                    bridged.append(True)
                     continue
                 step = self.step(scan)
                 ts.append(step.timestamp)
@@ -288,8 +309,12 @@ class Pipeline:
                 for name, v in per_est.items():
                     e = step.estimates.get(name)
                     v.append(e.mean.copy() if e is not None and e.valid else nan3)
+                    if e is None or not e.valid:
+                        why = str(e.info.get("reason", "no reason given")) if e else "no estimate"
+                        reasons[name].setdefault(reason_key(why), [why, 0])[1] += 1
                 stds.append(step.fused.std if step.fused is not None and step.fused.valid else nan3)
                 coasted.append(step.coasted)
+                bridged.append(False)
         finally:
             bar.close()
         if not ts:
@@ -302,18 +327,16 @@ class Pipeline:
             coasted=np.array(coasted, dtype=bool),
             skipped=tuple(skipped),
             name=self.name,
+            bridged=np.array(bridged, dtype=bool),
+            invalid_reasons={n: dict(r.values()) for n, r in reasons.items()},
         )
 
     @staticmethod
     def _log_items(log_: RadarLog, skip_corrupt: bool):
-        for i in range(len(log_)):
-            try:
-                scan = log_[i]
-            except LogFormatError as exc:
-                if not skip_corrupt:
-                    raise
-                log.warning("skipping scan %d of %s: %s", i, log_.path, exc)
-                log_.skipped.append((i, str(exc)))
-                yield (i, int(log_.timestamps[i]), str(exc)), None
+        # RadarLog.items changes nothing on the log: the run's skips go to Trajectory.skipped.
+        for i, scan, reason in log_.items(skip_corrupt=skip_corrupt):
+            if scan is None:
+                log.warning("skipping scan %d of %s: %s", i, log_.path, reason)
+                yield (i, int(log_.timestamps[i]), reason), None
                 continue
             yield None, scan

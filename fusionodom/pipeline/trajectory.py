@@ -35,6 +35,9 @@ class Trajectory:
         skipped: ``(index, reason)`` of scans that could not be read; their poses were
             bridged on the motion prior.
         name: label for tables and plots.
+        bridged: ``(N − 1,)`` True where the scan could not be read and was bridged.
+        invalid_reasons: per estimator, ``{reason: frames}`` for its invalid estimates
+            (one example wording per kind of reason, numbers aside).
 
     """
 
@@ -45,6 +48,8 @@ class Trajectory:
     coasted: NDArray[np.bool_] | None = None
     skipped: tuple[tuple[int, str], ...] = ()
     name: str = "estimate"
+    bridged: NDArray[np.bool_] | None = None
+    invalid_reasons: Mapping[str, Mapping[str, int]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         ts = np.asarray(self.timestamps, dtype=np.int64).reshape(-1)
@@ -53,9 +58,22 @@ class Trajectory:
             raise LogFormatError(
                 f"trajectory {self.name!r}: {rel.shape[0]} relative poses for {ts.size} timestamps"
             )
+        if self.bridged is not None:
+            bridged = np.asarray(self.bridged, dtype=bool).reshape(-1)
+            if bridged.size != rel.shape[0]:
+                raise LogFormatError(
+                    f"trajectory {self.name!r}: {bridged.size} bridged flags for "
+                    f"{rel.shape[0]} relative poses"
+                )
+            object.__setattr__(self, "bridged", bridged)
         object.__setattr__(self, "timestamps", ts)
         object.__setattr__(self, "relative", rel)
         object.__setattr__(self, "estimates", MappingProxyType(dict(self.estimates)))
+        object.__setattr__(
+            self,
+            "invalid_reasons",
+            MappingProxyType({k: dict(v) for k, v in self.invalid_reasons.items()}),
+        )
 
     def __len__(self) -> int:
         return int(self.timestamps.size)
@@ -72,6 +90,8 @@ class Trajectory:
                 self.coasted,
                 self.skipped,
                 self.name,
+                self.bridged,
+                {k: dict(v) for k, v in self.invalid_reasons.items()},
             ),
         )
 
@@ -133,7 +153,7 @@ def align_relative(
 
     Returns:
         ``(timestamps, reference_relative, other_relative)`` for the consecutive pairs
-        ``(t_{k−1}, t_k)`` present in both, in time order.
+        ``(t_{k−1}, t_k)`` present (and finite) in both, in time order.
 
     """
     ra = {
@@ -145,7 +165,8 @@ def align_relative(
     keys, ref, oth = [], [], []
     for i, (a, b) in enumerate(zip(other.timestamps[:-1], other.timestamps[1:], strict=True)):
         r = ra.get((int(a), int(b)))
-        if r is not None and np.all(np.isfinite(r)):
+        # A pair either side lacks (NaN: a gap in a partial file) is not matched.
+        if r is not None and np.all(np.isfinite(r)) and np.all(np.isfinite(other.relative[i])):
             keys.append(int(b))
             ref.append(r)
             oth.append(other.relative[i])

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -41,15 +42,24 @@ def write_report(
     wall_s: float | None = None,
     step: int = 1,
     plots: bool = True,
+    health: Mapping[str, object] | None = None,
 ) -> RunReport:
-    """Write odometry.csv, run.json, metrics.json (with ground truth) and the plots."""
+    """Write odometry.csv, run.json, metrics.json (with ground truth) and the plots.
+
+    ``health`` (:meth:`fusionodom.pipeline.health.RunHealth.to_dict`) goes into
+    run.json, and its ``degraded`` flag and reasons into metrics.json, so a degraded
+    run's numbers never travel without the warning.
+    """
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = [trajectory.to_csv(out / "odometry.csv")]
     metrics = None
     gt = ground_truth_trajectory(log)
-    if gt is not None:
+    if gt is not None and len(trajectory) >= 2:  # one scan has no pair to score
         metrics = evaluate(gt, trajectory, step=step)
+        if health is not None:
+            metrics["degraded"] = health["degraded"]
+            metrics["degraded_reasons"] = health["reasons"]
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         files.append(out / "metrics.json")
     run = {
@@ -60,6 +70,9 @@ def write_report(
         "wall_s": wall_s,
         "config": config.to_dict() if config is not None else None,
     }
+    if health is not None:
+        run["degraded"] = health["degraded"]
+        run["health"] = dict(health)
     (out / "run.json").write_text(json.dumps(run, indent=2) + "\n")
     files.append(out / "run.json")
     if plots:

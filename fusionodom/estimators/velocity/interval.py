@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fusionodom.errors import ConfigError
+from fusionodom.core.order import check_scan_order
 from fusionodom.estimators.velocity.fit import VelocityFit
 
 __all__ = ["IntervalMotion", "integrate_interval"]
@@ -64,8 +64,7 @@ def integrate_interval(
     accel_std_m_s2: float = 2.0,
 ) -> IntervalMotion | None:
     """Translation over ``[t0_us, t1_us]`` (see the module docstring); ``None`` if no fit."""
-    if not t1_us > t0_us:
-        raise ConfigError(f"scan timestamps must increase: previous {t0_us} µs, current {t1_us} µs")
+    check_scan_order(t0_us, t1_us, "integrate_interval")
     dt = (t1_us - t0_us) * 1e-6
     mid = 0.5 * (float(t0_us) + float(t1_us))
     p = previous if previous is not None and previous.valid else None

@@ -1,0 +1,94 @@
+"""``fusionodom export ODOMETRY.csv --format tum|kitti|oxford --out FILE``."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from pathlib import Path
+
+from fusionodom.errors import ConfigError, OutputExistsError
+from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES, write_kitti, write_tum
+from fusionodom.pipeline import Trajectory
+
+__all__ = ["register", "parse_exports", "write_exports", "export_trajectory"]
+
+
+def parse_exports(text: str | None) -> tuple[str, ...]:
+    """``"tum,kitti"`` → ``("tum", "kitti")``; unknown names are a :class:`ConfigError`."""
+    if text is None:
+        return ()
+    names = tuple(dict.fromkeys(t.strip() for t in text.split(",") if t.strip()))
+    bad = [n for n in names if n not in EXPORT_FORMATS]
+    if bad or not names:
+        raise ConfigError(
+            f"--export: unknown format(s) {bad or [text]}; choose from {', '.join(EXPORT_FORMATS)}"
+        )
+    return names
+
+
+def export_trajectory(trajectory: Trajectory, fmt: str, path: str | Path) -> Path:
+    """Write ``trajectory`` as ``fmt`` (absolute poses for TUM/KITTI, relative for Oxford)."""
+    if fmt == "tum":
+        return write_tum(path, trajectory.timestamps, trajectory.poses)
+    if fmt == "kitti":
+        return write_kitti(path, trajectory.poses)
+    if fmt == "oxford":
+        return trajectory.to_csv(path)
+    raise ConfigError(f"unknown export format {fmt!r}; choose from {', '.join(EXPORT_FORMATS)}")
+
+
+def write_exports(out_dir: Path, trajectory: Trajectory, formats: Sequence[str]) -> list[Path]:
+    """Write each format into ``out_dir`` under its :data:`EXPORT_SUFFIXES` name."""
+    return [export_trajectory(trajectory, f, Path(out_dir) / EXPORT_SUFFIXES[f]) for f in formats]
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    """Add the ``export`` subcommand."""
+    p = sub.add_parser(
+        "export",
+        help="write an odometry CSV as a TUM, KITTI or Oxford trajectory file",
+        description=(
+            "Chain an Oxford-format odometry CSV (fusionodom run's odometry.csv, or a "
+            "gt/radar_odometry.csv) into absolute poses in the first scan's frame and write "
+            "them for evo, the KITTI devkit or the TUM tools: tum (t x y z qx qy qz qw, t in "
+            "seconds), kitti (12 numbers per line: the 3x4 pose matrix, row-major) or oxford "
+            "(the relative-pose CSV again). Frame: x forward, y right, z down (docs/"
+            "conventions.md). An odometry file with a gap cannot be chained and is refused."
+        ),
+    )
+    p.add_argument("odometry", metavar="ODOMETRY.csv", help="Oxford-format odometry CSV")
+    p.add_argument(
+        "--format",
+        required=True,
+        choices=EXPORT_FORMATS,
+        help="output format (required)",
+    )
+    p.add_argument("--out", required=True, metavar="FILE", help="file to write (required)")
+    p.add_argument(
+        "--force", action="store_true", help="overwrite FILE if it exists (default: refuse)"
+    )
+    p.set_defaults(func=_run)
+
+
+def _run(args: argparse.Namespace) -> int:
+    out = Path(args.out)
+    if out.is_dir():
+        raise ConfigError(f"--out {out} is a directory; give a file name")
+    if out.exists() and not args.force:
+        raise OutputExistsError(f"{out} exists; choose another --out or pass --force")
+    if not out.parent.is_dir():
+        raise ConfigError(f"--out {out}: the directory {out.parent} does not exist")
+    traj = Trajectory.from_csv(args.odometry)
+    # Written beside the target and renamed, so an interrupted export leaves no half file.
+    tmp = out.with_name(f".{out.name}.partial")
+    try:
+        export_trajectory(traj, args.format, tmp)
+        tmp.replace(out)
+    except OSError as exc:
+        tmp.unlink(missing_ok=True)
+        raise ConfigError(f"--out {out}: cannot write ({exc.strerror})") from exc
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    print(f"wrote {len(traj)} poses ({traj.path_length_m:.1f} m path) as {args.format} to {out}")
+    return 0
