@@ -21,6 +21,7 @@ from datetime import datetime, timezone
 from pathlib import Path
 from types import MappingProxyType
 
+from fusionodom.core import navtech
 from fusionodom.errors import ConfigError, LogFormatError
 from fusionodom.io.config import CONFIG_FILENAME, RadarConfig
 
@@ -71,7 +72,13 @@ class DatasetPreset:
         return v
 
 
-_NOTES = "/work/shared/docs/reference-notes.md (see docs/datasets.md)"
+#: The CTS350-X values of the paper's sensor, which RDD and the simulator use.
+_CTS350X = {
+    "bin_size_m": navtech.BIN_SIZE_M,
+    "range_offset_m": navtech.RANGE_OFFSET_M,
+    "encoder_size": navtech.ENCODER_SIZE,
+    "doppler_beta_s": navtech.DOPPLER_BETA_S,
+}
 _OXFORD_SDK = "Oxford Radar RobotCar SDK (hard-codes 0.0432 m per bin; the website says 4.38 cm)"
 _BOREAS_REF = "Boreas DATA_REFERENCE.md / pyboreas"
 _BURNETT = "Burnett et al., RA-L 2021, and the pyboreas default radar_doppler_beta"
@@ -124,13 +131,7 @@ PRESETS: Mapping[str, DatasetPreset] = MappingProxyType(
         "rdd": DatasetPreset(
             name="rdd",
             title="Radar Doppler Dataset (Rennie et al., Navtech CTS350-X)",
-            values={
-                "bin_size_m": 0.0438,
-                "range_offset_m": 0.0,
-                "encoder_size": 5600,
-                "doppler_beta_s": 0.049,
-                "chirp": "auto",
-            },
+            values={**_CTS350X, "chirp": "auto"},
             sources={
                 "bin_size_m": "Rennie et al. (the paper): CTS350-X, 3600 bins of 4.38 cm",
                 "range_offset_m": "Rennie et al.: none stated",
@@ -140,18 +141,12 @@ PRESETS: Mapping[str, DatasetPreset] = MappingProxyType(
                 "parity is up is not stated, so 'auto' detects it from the zig-zag",
             },
             byte10="not documented (the parity is detected from the data)",
-            shape=(400, 3600),
+            shape=(navtech.AZIMUTHS, navtech.BINS),
         ),
         "sim": DatasetPreset(
             name="sim",
             title="fusionodom simulate (default SensorConfig)",
-            values={
-                "bin_size_m": 0.0438,
-                "range_offset_m": 0.0,
-                "encoder_size": 5600,
-                "doppler_beta_s": 0.049,
-                "chirp": "even_up",
-            },
+            values={**_CTS350X, "chirp": "even_up"},
             sources={
                 k: "fusionodom.sim.SensorConfig defaults (docs/simulator.md)"
                 for k in ("bin_size_m", "range_offset_m", "encoder_size", "doppler_beta_s", "chirp")
