@@ -12,6 +12,7 @@ import fusionodom
 from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image
 from fusionodom.geometry import between
 from fusionodom.radar.cartesian import polar_rows_to_cartesian
+from fusionodom.radar.conditioning import ConditioningSettings
 
 T0 = 1_650_000_000_000_000
 
@@ -107,7 +108,9 @@ def test_input_modes(mode):
 
 def test_no_doppler_200_uses_one_modulation():
     a, _ = pair(rich_scene(8), (0, 0, 0), (0, 0, 0), chirp="even_up", body_velocity=(10.0, 0.0))
-    est = CorrelativeEstimator(mode="no-doppler-200", cart_resolution_m=0.25)
+    # Raw input: this checks the row selection, not the conditioning.
+    raw = ConditioningSettings(enabled=False)
+    est = CorrelativeEstimator(mode="no-doppler-200", cart_resolution_m=0.25, conditioning=raw)
     img = scan_image(a, est.config)[0]
     up = np.flatnonzero(a.chirp > 0)
     polar = uniform_filter1d(a.power_float, 2, axis=1, mode="nearest")  # anti-aliasing
@@ -141,8 +144,9 @@ def test_mask_hook_callable_and_module():
 
     e2 = CorrelativeEstimator(cart_resolution_m=0.25, mask=Half()).estimate(a, b)
     e0 = CorrelativeEstimator(cart_resolution_m=0.25).estimate(a, b)
-    # A constant mask only scales the images: normalised correlation is unchanged.
-    np.testing.assert_allclose(e2.mean, e0.mean, atol=1e-5)
+    # A constant mask only scales the images: normalised correlation is unchanged (to
+    # float32 rounding, which the 1/16-px DFT-upsampled peak resolves: ~2e-5 m).
+    np.testing.assert_allclose(e2.mean, e0.mean, atol=1e-4)
 
 
 def test_bad_masks_raise():

@@ -46,11 +46,15 @@ from fusionodom.errors import ConfigError, EstimatorError
 from fusionodom.estimators.correlation import (
     MatcherSettings,
     ScanFeatures,
+    SubpixelSettings,
     match_features,
     scan_features,
 )
+from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.radar.cartesian import CartesianGeometry, polar_rows_to_cartesian
+from fusionodom.radar.conditioning import ConditioningSettings, condition_polar
+from fusionodom.radar.deskew import DeskewSettings, compensate_rows
 from fusionodom.radar.doppler_split import channel_rows
 from fusionodom.registry import register_estimator
 
@@ -95,6 +99,12 @@ class CorrelativeConfig:
         rotation_temperature: τ_θ of ``softmax(c / τ_θ)`` (θ variance).
         device: torch device (``"cpu"``, ``"cuda"``, ...).
         cache_size: number of scans whose image and spectrum are kept.
+        subpixel: sub-pixel peak location (``SubpixelSettings(upsample=1)``: the
+            quadratic fit on the integer grid).
+        conditioning: cleaning of the polar scan before the projection (near-range
+            blanking, per-range background, speckle detector; ``enabled=False``: raw).
+        deskew: motion-distortion and ±βu compensation of the scan image from the body
+            velocity (:mod:`fusionodom.radar.deskew`).
     """
 
     mode: str = "full-scan"
@@ -115,6 +125,9 @@ class CorrelativeConfig:
     rotation_temperature: float = 0.002
     device: str = "cpu"
     cache_size: int = 4
+    subpixel: SubpixelSettings = SubpixelSettings()
+    conditioning: ConditioningSettings = ConditioningSettings()
+    deskew: DeskewSettings = DeskewSettings()
 
     def __post_init__(self) -> None:
         if self.mode not in CORRELATIVE_MODES:
@@ -160,6 +173,7 @@ class CorrelativeConfig:
             flip_margin=self.flip_margin,
             temperature=self.temperature,
             rotation_temperature=self.rotation_temperature,
+            subpixel=self.subpixel,
         )
         s.max_shift_px(self.cart_pixels)
         return s
@@ -177,24 +191,36 @@ def _rows_for_mode(scan: RadarScan, mode: str) -> list[NDArray[np.intp]]:
     return [up, down]
 
 
-def scan_image(scan: RadarScan, config: CorrelativeConfig) -> NDArray[np.float32]:
+def scan_image(
+    scan: RadarScan, config: CorrelativeConfig, twist: NDArray[np.float64] | None = None
+) -> NDArray[np.float32]:
     """The ``(C, N, N)`` Cartesian image of ``scan`` for ``config.mode`` (values in [0, 1]).
+
+    With a body ``twist`` ``(v_x, v_y, ω)`` (m/s, rad/s) and ``config.deskew`` on, every
+    azimuth is de-skewed to ``scan.timestamp`` and its ±βu range shift undone
+    (:func:`fusionodom.radar.deskew.compensated_cartesian`).
 
     Raises:
         EstimatorError: ``2-channel-doppler`` on a scan without modulation.
     """
     geo = config.geometry
-    polar = scan.power_float
+    polar = condition_polar(scan.power_float, scan.ranges, config.conditioning)
     if config.antialias_range:
         k = int(round(config.resolution_m / scan.bin_size_m))
         if k > 1:
             polar = uniform_filter1d(polar, size=k, axis=1, mode="nearest")
-    chans = [
-        polar_rows_to_cartesian(
-            polar[rows], scan.azimuths[rows], scan.bin_size_m, scan.range_offset_m, geo
-        )
-        for rows in _rows_for_mode(scan, config.mode)
-    ]
+    if twist is not None and config.deskew.active:
+        chans = [
+            compensate_rows(scan, polar, rows, geo, twist, config.deskew)
+            for rows in _rows_for_mode(scan, config.mode)
+        ]
+    else:
+        chans = [
+            polar_rows_to_cartesian(
+                polar[rows], scan.azimuths[rows], scan.bin_size_m, scan.range_offset_m, geo
+            )
+            for rows in _rows_for_mode(scan, config.mode)
+        ]
     return np.stack(chans).astype(np.float32, copy=False)
 
 
@@ -224,10 +250,12 @@ class CorrelativeEstimator:
         self.settings = self.config.matcher_settings()
         self.device = torch.device(self.config.device)
         self._cache: ScanCache[ScanFeatures | str] = ScanCache(self.config.cache_size)
+        self._motion = MotionSource(self.config.deskew)
 
     # ------------------------------------------------------------------ per scan
     def _masked_image(self, scan: RadarScan) -> torch.Tensor:
-        img = torch.from_numpy(scan_image(scan, self.config)).to(self.device)[None]
+        twist = self._motion.twist(scan)
+        img = torch.from_numpy(scan_image(scan, self.config, twist)).to(self.device)[None]
         if self.mask is None:
             return img[:, 0]
         m = self.mask(img)
@@ -262,15 +290,26 @@ class CorrelativeEstimator:
         """Pose of ``current`` in ``previous``'s frame, with ``C_xy`` and rotation scores."""
         if previous is None:
             return invalid_estimate(self.name, "no previous scan")
+        self._motion.start_pair(previous)
         with torch.no_grad():
             fp = self._cache.get(previous, self._features)
             fc = self._cache.get(current, self._features)
             if isinstance(fp, str) or isinstance(fc, str):
                 return invalid_estimate(self.name, fp if isinstance(fp, str) else str(fc))
             res = match_features(fp, fc, self.settings)
-        return self._to_estimate(res)
+            dt = (current.timestamp - previous.timestamp) * 1e-6
+            if self.config.deskew.active and self.config.deskew.refine:
+                self._motion.observe(res.pose[0].double().cpu().numpy(), dt, current)
+                fc = self._features(current)
+                if isinstance(fc, str):
+                    return invalid_estimate(self.name, fc)
+                self._cache.put(current, fc)
+                res = match_features(fp, fc, self.settings)
+        est = self._to_estimate(res, self._motion.info(current))
+        self._motion.observe(est.mean, dt, current)
+        return est
 
-    def _to_estimate(self, res: Any) -> Estimate:
+    def _to_estimate(self, res: Any, extra: dict[str, Any]) -> Estimate:
         cfg = self.config
         pose = res.pose[0].double().cpu().numpy()
         cov = np.zeros((3, 3))
@@ -303,5 +342,6 @@ class CorrelativeEstimator:
             "soft_tx": float(res.soft_translation[0, 0]),
             "soft_ty": float(res.soft_translation[0, 1]),
             "resolution_m": cfg.resolution_m,
+            **extra,
         }
         return Estimate(mean=pose, cov=cov, name=self.name, grids=grids, info=info)

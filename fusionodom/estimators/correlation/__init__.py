@@ -15,6 +15,7 @@ from fusionodom.estimators.correlation.matcher import (
     match_images,
     scan_features,
 )
+from fusionodom.estimators.correlation.subpixel import SubpixelSettings
 from fusionodom.estimators.correlation.translation import (
     TranslationResult,
     estimate_translation,
@@ -29,6 +30,7 @@ __all__ = [
     "PolarSpectrumSpec",
     "RotationResult",
     "ScanFeatures",
+    "SubpixelSettings",
     "TranslationResult",
     "estimate_rotation",
     "estimate_translation",

@@ -20,7 +20,7 @@ piecewise constant. Per-scan work (steps 1–2 and the spectrum) is split out as
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import torch
 from torch import Tensor
@@ -28,8 +28,14 @@ from torch import Tensor
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.correlation.fourier_rotation import (
     PolarSpectrumSpec,
+    RotationResult,
     estimate_rotation,
     polar_log_spectrum,
+)
+from fusionodom.estimators.correlation.subpixel import (
+    SubpixelSettings,
+    refine_rotation_peak,
+    refine_translation_peak,
 )
 from fusionodom.estimators.correlation.translation import estimate_translation, translation_volume
 from fusionodom.estimators.correlation.warp import rotate_images
@@ -71,6 +77,8 @@ class MatcherSettings:
             (correlation units).
         rotation_temperature: τ of ``softmax(c / τ)`` over the rotation scores for the
             θ variance (correlation units).
+        subpixel: sub-pixel peak location (:mod:`.subpixel`, DFT upsampling of the
+            local cross-power spectrum; ``upsample=1``: quadratic fit on the grid).
     """
 
     resolution_m: float
@@ -85,6 +93,7 @@ class MatcherSettings:
     flip_margin: float = 0.02
     temperature: float = 0.02
     rotation_temperature: float = 0.002
+    subpixel: SubpixelSettings = SubpixelSettings()
 
     def __post_init__(self) -> None:
         if not self.resolution_m > 0:
@@ -228,6 +237,29 @@ def _spread_1d(scores: Tensor, step: float, temperature: float) -> Tensor:
     return (p * (d - m[:, None]) ** 2).sum(-1) + step * step / 12.0
 
 
+def _refine_rotation(
+    polar_prev: Tensor, polar_cur: Tensor, rot: RotationResult, sub: SubpixelSettings
+) -> RotationResult:
+    """θ from the DFT-upsampled rotation scores (the same ``c(s)`` as ``rot.scores``)."""
+    n = polar_prev.shape[-1]
+    cross = (torch.conj(torch.fft.rfft(polar_cur, dim=-1)) * torch.fft.rfft(polar_prev, dim=-1))
+    pos = refine_rotation_peak(cross.mean(-2) / n, n, rot.scores.argmax(-1), sub)
+    half = torch.pi / 2.0
+    theta = torch.remainder(pos * rot.step + half, torch.pi) - half
+    return replace(rot, theta=theta)
+
+
+def _refine_translation(
+    cross: Tensor, volume: Tensor, fs: int, k: int, settings: MatcherSettings
+) -> Tensor:
+    """``(B, 2)`` translation (m) from the DFT-upsampled correlation around the peak."""
+    w = volume.shape[-1]
+    flat = volume.reshape(volume.shape[0], -1).argmax(-1)
+    i, j = flat // w - k, flat % w - k  # t_x, t_y in pixels (ascending volume axes)
+    rc = refine_translation_peak(cross, fs, torch.stack([-i, j], -1), settings.subpixel)
+    return torch.stack([-rc[:, 0], rc[:, 1]], -1) * settings.resolution_m
+
+
 def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSettings) -> MatchResult:
     """Match current scans against previous scans given both scans' features."""
     if prev.prepared.shape != cur.prepared.shape:
@@ -238,6 +270,8 @@ def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSetti
     b, n, _ = cur.prepared.shape
     spec = settings.polar_spec(n)
     rot = estimate_rotation(prev.polar, cur.polar, spec.angle_step)
+    if settings.subpixel.enabled:
+        rot = _refine_rotation(prev.polar, cur.polar, rot, settings.subpixel)
     k = settings.max_shift_px(n)
     thetas = [rot.theta]
     if settings.resolve_180:
@@ -261,6 +295,9 @@ def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSetti
     volume = vol[choice, bi]
     theta = theta_all.reshape(nb, b)[choice, bi]
     tr = estimate_translation(volume, settings.resolution_m, settings.temperature)
+    if settings.subpixel.enabled:
+        cross = prev.spectrum * torch.conj(spec_rot.reshape(nb, b, *spec_rot.shape[1:])[choice, bi])
+        tr = replace(tr, t=_refine_translation(cross, volume, fs, k, settings))
     theta_var = _spread_1d(rot.scores, rot.step, settings.rotation_temperature)
     pose = torch.cat([tr.t, theta[:, None]], -1)
     return MatchResult(

@@ -1,0 +1,81 @@
+"""Where the scan matcher's motion compensation gets the body velocity of each scan.
+
+:class:`MotionSource` keeps, per estimator, the twist of its last estimate (the relative
+pose divided by the scan interval, through the SE(2) logarithm) and, for modulated scans,
+asks the Doppler velocity fit of the same scan (:func:`fusionodom.estimators.doppler.
+scan_velocity`). The yaw rate always comes from the last estimate: Doppler does not
+observe it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from fusionodom.core import RadarScan
+from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
+from fusionodom.geometry import log
+from fusionodom.radar.deskew import DeskewSettings
+
+__all__ = ["MotionSource"]
+
+
+class MotionSource:
+    """Body twists ``(v_x, v_y, ω)`` for scans, per :class:`DeskewSettings`.
+
+    Args:
+        settings: the compensation settings (``velocity_source``).
+        doppler: the Doppler fit's configuration (defaults).
+    """
+
+    def __init__(self, settings: DeskewSettings, doppler: DopplerConfig | None = None) -> None:
+        self.settings = settings
+        self.doppler = doppler or DopplerConfig()
+        self._last: NDArray[np.float64] | None = None
+        self._last_scan_us: int | None = None
+        self._used: dict[int, tuple[str, NDArray[np.float64] | None]] = {}
+
+    def set_prior(self, twist: NDArray[np.float64] | None) -> None:
+        """Use ``twist`` (e.g. from a fused estimate) where the previous estimate would go."""
+        self._last = None if twist is None else np.asarray(twist, dtype=np.float64).copy()
+
+    def start_pair(self, previous: RadarScan) -> None:
+        """Forget the last twist unless the last estimate ended at ``previous`` (a stream)."""
+        if self._last_scan_us is not None and int(previous.timestamp) != self._last_scan_us:
+            self._last = None
+
+    def twist(self, scan: RadarScan) -> NDArray[np.float64] | None:
+        """The twist to compensate ``scan`` with, or ``None`` (no compensation)."""
+        s = self.settings
+        if not s.active:
+            return None
+        src, tw = "none", None
+        if s.velocity_source in ("auto", "doppler") and scan.has_doppler:
+            fit = scan_velocity(scan, self.doppler)
+            if fit.valid:
+                w = 0.0 if self._last is None else float(self._last[2])
+                src, tw = "doppler", np.array([fit.v[0], fit.v[1], w])
+        if tw is None and s.velocity_source in ("auto", "previous") and self._last is not None:
+            src, tw = "previous", self._last.copy()
+        self._used[int(scan.timestamp)] = (src, tw)
+        if len(self._used) > 16:
+            self._used.pop(next(iter(self._used)))
+        return tw
+
+    def observe(self, pose: NDArray[np.float64], dt_s: float, scan: RadarScan) -> None:
+        """Record the estimate ``pose`` over ``dt_s`` seconds as the latest twist."""
+        if dt_s > 0 and np.all(np.isfinite(pose)):
+            self._last = log(pose) / dt_s
+            self._last_scan_us = int(scan.timestamp)
+
+    def info(self, scan: RadarScan) -> dict[str, Any]:
+        """Diagnostics for an estimate whose current scan is ``scan``."""
+        if not self.settings.active:
+            return {}
+        src, tw = self._used.get(int(scan.timestamp), ("none", None))
+        out: dict[str, Any] = {"deskew_source": src}
+        if tw is not None:
+            out.update(deskew_vx=float(tw[0]), deskew_vy=float(tw[1]), deskew_yaw_rate=float(tw[2]))
+        return out

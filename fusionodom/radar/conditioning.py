@@ -1,0 +1,138 @@
+"""Input conditioning of polar scans before scan matching.
+
+A scan holds, besides the scene, content that is fixed to the sensor and so correlates
+at zero shift in every pair of scans, pulling a correlative matcher's estimate short:
+
+* **the first metres**: transmitter leakage and returns from the vehicle itself (the
+  pyboreas loader zeroes bins closer than 2.5 m for this reason);
+* **the per-range background**: the receiver's noise floor after range compensation,
+  range rings and interference residue, the same at every azimuth;
+* **speckle and noise**: most of the image's energy on a noisy scan, uncorrelated
+  between scans but lowering the correlation peak's contrast.
+
+:func:`condition_polar` removes them in that order: it blanks ``r < min_range_m``,
+subtracts the per-range median over azimuth (what is the same in every direction),
+clamps at 0, and suppresses speckle with a detector: the Cen-2018-style filter of
+:func:`fusionodom.radar.zigzag.denoise_profiles` (a per-row floor and a noise threshold
+at ``z_q`` σ) or cell-averaging CFAR. Every step is an option of
+:class:`ConditioningSettings`; the defaults are measured (``docs/estimators.md``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.ndimage import uniform_filter1d
+
+from fusionodom.errors import ConfigError
+from fusionodom.radar.zigzag import denoise_profiles
+
+__all__ = ["SPECKLE_FILTERS", "ConditioningSettings", "condition_polar", "ca_cfar"]
+
+SPECKLE_FILTERS = ("none", "cen", "cfar")
+
+
+@dataclass(frozen=True, kw_only=True)
+class ConditioningSettings:
+    """How a polar scan is cleaned before the Cartesian projection.
+
+    Attributes:
+        enabled: apply any conditioning at all (``False``: the raw scan).
+        min_range_m: bins closer than this are zeroed (m); 2.5 m is the blanking
+            range of the pyboreas loader for the Navtech sensors; 0 keeps them.
+        background: subtract the per-range median over azimuth and clamp at 0.
+        speckle: ``"cen"`` (Cen 2018 floor + threshold, soft), ``"cfar"``
+            (cell-averaging CFAR along range) or ``"none"``.
+        cen_sigma_bins: σ of the Cen filter's floor (range bins).
+        cen_z_q: Cen threshold (noise standard deviations above the floor).
+        cfar_window_bins, cfar_guard_bins: CA-CFAR training cells and guard cells on
+            each side of the cell under test (range bins).
+        cfar_scale: CA-CFAR threshold factor over the training cells' mean.
+    """
+
+    enabled: bool = True
+    min_range_m: float = 2.5
+    background: bool = True
+    speckle: str = "cen"
+    cen_sigma_bins: float = 15.0
+    cen_z_q: float = 2.5
+    cfar_window_bins: int = 40
+    cfar_guard_bins: int = 4
+    cfar_scale: float = 1.5
+
+    def __post_init__(self) -> None:
+        if not (np.isfinite(self.min_range_m) and self.min_range_m >= 0):
+            raise ConfigError(f"conditioning min_range_m must be >= 0 m, got {self.min_range_m}")
+        if self.speckle not in SPECKLE_FILTERS:
+            raise ConfigError(
+                f"conditioning speckle must be one of {', '.join(SPECKLE_FILTERS)}; "
+                f"got {self.speckle!r}"
+            )
+        if not (self.cen_sigma_bins > 0 and self.cen_z_q >= 0):
+            raise ConfigError("conditioning cen_sigma_bins must be > 0 and cen_z_q >= 0")
+        if not (
+            isinstance(self.cfar_window_bins, int)
+            and isinstance(self.cfar_guard_bins, int)
+            and self.cfar_window_bins >= 1
+            and self.cfar_guard_bins >= 0
+        ):
+            raise ConfigError(
+                "conditioning cfar_window_bins must be an integer >= 1 and cfar_guard_bins >= 0"
+            )
+        if not self.cfar_scale > 0:
+            raise ConfigError(f"conditioning cfar_scale must be > 0, got {self.cfar_scale}")
+
+
+def ca_cfar(
+    power: NDArray[np.floating], window: int, guard: int, scale: float
+) -> NDArray[np.float32]:
+    """Cell-averaging CFAR along range: keep ``x − scale·μ`` where it is positive.
+
+    ``μ`` is the mean of the ``window`` training cells on each side of each cell,
+    beyond ``guard`` guard cells (``2·window`` cells in all; shorter at the ends, where
+    the row is extended by its edge value). The excess over the threshold is kept
+    (a soft detector), so the detections keep their shape for correlation.
+    """
+    x = np.asarray(power, dtype=np.float32)
+    outer = uniform_filter1d(x, size=2 * (window + guard) + 1, axis=-1, mode="nearest")
+    inner = uniform_filter1d(x, size=2 * guard + 1, axis=-1, mode="nearest")
+    n_out, n_in = 2 * (window + guard) + 1, 2 * guard + 1
+    mu = (outer * n_out - inner * n_in) / (n_out - n_in)
+    return np.maximum(x - scale * mu, 0.0).astype(np.float32)
+
+
+def condition_polar(
+    polar: NDArray[np.floating], ranges_m: NDArray[np.floating], settings: ConditioningSettings
+) -> NDArray[np.float32]:
+    """Conditioned copy of ``(A, B)`` polar power (float, e.g. ``scan.power_float``).
+
+    Args:
+        polar: ``(A, B)`` rows of power (any non-negative scale).
+        ranges_m: ``(B,)`` centre range of each bin (m).
+        settings: what to apply.
+
+    Returns:
+        ``(A, B)`` float32, non-negative.
+    """
+    x = np.array(polar, dtype=np.float32, copy=True)
+    if x.ndim != 2 or x.shape[1] != np.asarray(ranges_m).size:
+        raise ConfigError(
+            f"polar image {x.shape} does not match {np.asarray(ranges_m).size} ranges"
+        )
+    if not settings.enabled:
+        return x
+    near = np.asarray(ranges_m) < settings.min_range_m
+    x[:, near] = 0.0
+    if settings.background:
+        # The median over azimuth is what every direction shares: noise floor, rings,
+        # leakage tails. np.partition is O(A) per bin.
+        x -= np.median(x, axis=0, keepdims=True)
+        np.maximum(x, 0.0, out=x)
+    if settings.speckle == "cen":
+        x = denoise_profiles(x, sigma_bins=settings.cen_sigma_bins, z_q=settings.cen_z_q, soft=True)
+    elif settings.speckle == "cfar":
+        x = ca_cfar(x, settings.cfar_window_bins, settings.cfar_guard_bins, settings.cfar_scale)
+    x[:, near] = 0.0
+    return x
