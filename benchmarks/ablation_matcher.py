@@ -1,10 +1,11 @@
-"""Ablation of the correlative matcher's input conditioning, sub-pixel peaks and de-skew.
+"""Ablation of the correlative matcher: input conditioning, sub-pixel peaks, de-skew, grids.
 
 Renders each simulated route once (cached under ``--cache``), then runs the raw
-``correlative`` matcher with each variant on the same scans and prints, per route and
-variant, the median per-frame translation error, the yaw RMS and the median time per
-scan in a stream (the new scan's features + the match; the previous scan's are
-cached; this shared 2-core machine):
+``correlative`` matcher in every variant on the same scans, round-robin per pair (so
+the timings share the machine's load), and prints per route and variant the median
+per-frame translation error, the yaw RMS, the median yaw error and the median time per
+scan in a stream (the new scan's image and features + the match; the previous scan's
+are cached):
 
     .venv/bin/python benchmarks/ablation_matcher.py --routes campus mixed --duration 20
 """
@@ -17,72 +18,119 @@ import time
 from pathlib import Path
 
 import numpy as np
+import torch
 from tqdm import tqdm
 
 from fusionodom.estimators.correlation import SubpixelSettings
 from fusionodom.estimators.correlative import CorrelativeEstimator
 from fusionodom.radar.conditioning import ConditioningSettings
-from fusionodom.sim import simulate_route
+from fusionodom.radar.deskew import DeskewSettings
+from fusionodom.sim import SensorConfig, simulate_route
 
-#: name → CorrelativeEstimator keyword overrides (dotted names for nested settings).
+RAW = ConditioningSettings(enabled=False)
+QUAD = SubpixelSettings(upsample=1)
+NO_DESKEW = DeskewSettings(enabled=False, doppler_shift=False)
+
+#: name → CorrelativeEstimator keyword overrides.
 VARIANTS: dict[str, dict] = {
-    "raw input": {"conditioning": ConditioningSettings(enabled=False)},
-    "no near blank": {"conditioning": ConditioningSettings(min_range_m=0.0)},
-    "no background": {"conditioning": ConditioningSettings(background=False)},
-    "speckle none": {"conditioning": ConditioningSettings(speckle="none")},
-    "speckle cfar": {"conditioning": ConditioningSettings(speckle="cfar")},
-    "quadratic peaks": {"subpixel": SubpixelSettings(upsample=1)},
-    "default": {},
+    "old matcher (raw, quadratic, no de-skew)": dict(
+        conditioning=RAW, subpixel=QUAD, deskew=NO_DESKEW
+    ),
+    "+ conditioning": dict(subpixel=QUAD, deskew=NO_DESKEW),
+    "+ conditioning + sub-pixel": dict(deskew=NO_DESKEW),
+    "+ conditioning + sub-pixel + de-skew": dict(deskew=DeskewSettings(refine=False)),
+    "default (all three, refine pass)": {},
+    "default − conditioning": dict(conditioning=RAW),
+    "default − sub-pixel": dict(subpixel=QUAD),
+    "default − de-skew": dict(deskew=NO_DESKEW),
+    "default, de-skew without ±βu": dict(deskew=DeskewSettings(doppler_shift=False)),
+    "default, velocity from previous estimate": dict(
+        deskew=DeskewSettings(velocity_source="previous")
+    ),
+    "default, no near blanking": dict(conditioning=ConditioningSettings(min_range_m=0.0)),
+    "default, no background": dict(conditioning=ConditioningSettings(background=False)),
+    "default, speckle none": dict(conditioning=ConditioningSettings(speckle="none")),
+    "default, speckle CA-CFAR": dict(conditioning=ConditioningSettings(speckle="cfar")),
+    "default, upsample 4": dict(subpixel=SubpixelSettings(upsample=4)),
+    "default, upsample 64": dict(subpixel=SubpixelSettings(upsample=64)),
+    "default, 512 px at 0.25 m/px": dict(cart_pixels=512),
+    "default, 1440 angles": dict(n_angles=1440),
 }
 
 
-def load(route: str, duration: float, seed: int, cache: Path) -> list:
-    path = cache / f"{route}_{duration:g}s_seed{seed}.pkl"
+def load(route: str, duration: float, seed: int, cache: Path, artefacts: bool) -> list:
+    tag = "" if artefacts else "_noart"
+    path = cache / f"{route}_{duration:g}s_seed{seed}{tag}.pkl"
     if path.exists():
         return pickle.loads(path.read_bytes())
-    items = list(tqdm(simulate_route(route, duration_s=duration, seed=seed), desc=route))
+    sensor = SensorConfig(artefacts=artefacts)
+    it = simulate_route(route, duration_s=duration, seed=seed, sensor=sensor)
+    items = list(tqdm(it, desc=f"render {route}", leave=False))
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(pickle.dumps(items))
     return items
 
 
-def evaluate(items: list, overrides: dict) -> tuple[float, float, float, int]:
-    """(median |t| error m, yaw RMS deg, median s per scan, pairs) over consecutive pairs."""
-    est = CorrelativeEstimator(**overrides)
-    et, ey, dt = [], [], []
-    for k in range(1, len(items)):
+def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, float, float, int]]:
+    """Per variant: (median |Δt| m, yaw RMS °, median |Δyaw| °, median s per scan, pairs)."""
+    ests = {n: CorrelativeEstimator(**VARIANTS[n]) for n in names}
+    et: dict[str, list] = {n: [] for n in names}
+    ey: dict[str, list] = {n: [] for n in names}
+    dt: dict[str, list] = {n: [] for n in names}
+    for k in tqdm(range(1, len(items)), desc="pairs", leave=False):
         prev, cur = items[k - 1].scan, items[k].scan
         rel = items[k].truth.relative
-        t0 = time.perf_counter()
-        e = est.estimate(prev, cur)
-        dt.append(time.perf_counter() - t0)
-        if not e.valid:
-            continue
-        et.append(np.hypot(*(e.mean[:2] - rel[:2])))
-        ey.append(np.rad2deg(np.angle(np.exp(1j * (e.mean[2] - rel[2])))))
-    return (
-        float(np.median(et)),
-        float(np.sqrt(np.mean(np.square(ey)))),
-        float(np.median(dt)),
-        len(et),
-    )
+        for n in names:
+            t0 = time.perf_counter()
+            e = ests[n].estimate(prev, cur)
+            dt[n].append(time.perf_counter() - t0)
+            if e.valid:
+                et[n].append(np.hypot(*(e.mean[:2] - rel[:2])))
+                ey[n].append(np.rad2deg(np.angle(np.exp(1j * (e.mean[2] - rel[2])))))
+    out = {}
+    for n in names:
+        y = np.asarray(ey[n])
+        out[n] = (
+            float(np.median(et[n])),
+            float(np.sqrt(np.mean(y**2))),
+            float(np.median(np.abs(y))),
+            float(np.median(dt[n][1:])),
+            len(et[n]),
+        )
+    return out
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--routes", nargs="+", default=["campus", "mixed"])
+    ap.add_argument(
+        "--routes", nargs="+", default=["campus", "mixed"], help="default: campus mixed"
+    )
     ap.add_argument("--duration", type=float, default=20.0, help="seconds per route (default 20)")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--variants", nargs="+", default=list(VARIANTS), choices=list(VARIANTS))
+    ap.add_argument("--seed", type=int, default=1, help="route seed (default 1)")
+    ap.add_argument(
+        "--variants",
+        nargs="+",
+        type=int,
+        default=None,
+        help="indices into the variant list (default: all); 0 is the old matcher",
+    )
+    ap.add_argument("--no-artefacts", action="store_true", help="simulate without scan artefacts")
+    ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/fusionodom_ablation"))
     args = ap.parse_args()
-    print("| route | variant | median per-frame |Δt| (m) | yaw RMS (°) | time per scan (ms) |")
-    print("|---|---|---|---|---|")
+    torch.set_num_threads(args.threads)
+    names = list(VARIANTS)
+    if args.variants is not None:
+        names = [names[i] for i in args.variants]
+    print("| route | variant | median Δt (m) | yaw RMS (°) | median Δyaw (°) | ms per scan |")
+    print("|---|---|---|---|---|---|")
     for route in args.routes:
-        items = load(route, args.duration, args.seed, args.cache)
-        for name in args.variants:
-            med, yaw, sec, n = evaluate(items, VARIANTS[name])
-            print(f"| {route} ({n} pairs) | {name} | {med:.4f} | {yaw:.3f} | {1e3 * sec:.0f} |")
+        items = load(route, args.duration, args.seed, args.cache, not args.no_artefacts)
+        res = evaluate(items, names)
+        for n in names:
+            med, yaw, ymed, sec, k = res[n]
+            row = f"{med:.4f} | {yaw:.3f} | {ymed:.3f} | {1e3 * sec:.0f}"
+            print(f"| {route} ({k} pairs) | {n} | {row} |")
 
 
 if __name__ == "__main__":

@@ -69,14 +69,15 @@ class DeskewSettings:
             ``"auto"`` (Doppler when the scan is modulated, else the previous estimate).
             The yaw rate always comes from the previous estimate.
         refine: one more pass: re-image the current scan with the twist of the new
-            estimate and match again (doubles the per-scan cost).
+            estimate (its yaw rate; Doppler's linear velocity where available) and match
+            again (about doubles the per-scan cost).
         iterations: fixed-point iterations of the row search (2–3 suffice).
     """
 
     enabled: bool = True
     doppler_shift: bool = True
     velocity_source: str = "auto"
-    refine: bool = False
+    refine: bool = True
     iterations: int = 3
 
     def __post_init__(self) -> None:
