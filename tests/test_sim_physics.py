@@ -19,7 +19,9 @@ from fusionodom.sim.scenery import car_body
 from fusionodom.sim.world import Agent, ClutterZone
 
 BETA = 0.049
-CFG = SensorConfig(num_azimuths=200, num_bins=1024)  # 1.8° rows, 4.38 cm bins, 45 m
+# The scatterer physics in isolation: the scan artefacts (streaks, vehicle returns, dense
+# clutter; tested in test_sim_artefacts.py) are off.
+CFG = SensorConfig(artefacts=False, num_azimuths=200, num_bins=1024)  # 1.8° rows, 4.38 cm bins
 BIN = CFG.bin_size_m
 QUIET = (ClutterZone(s_start=-np.inf, cnr_db_at_10m=-60.0),)  # receiver noise only
 
@@ -74,7 +76,7 @@ def test_static_point_appears_at_r_plus_minus_beta_u_at_the_right_azimuth(parity
     target = np.array([20.0, 5.0])
     b = WorldBuilder(np.random.default_rng(0))
     b.add_points(target[None, :], 10.0)
-    cfg = SensorConfig(num_azimuths=200, num_bins=1024, chirp=parity)
+    cfg = SensorConfig(artefacts=False, num_azimuths=200, num_bins=1024, chirp=parity)
     scan = first_scan(b, straight_ego(v), cfg=cfg)
     t = row_times(scan)
     dx, dy = target[0] - v * t, target[1] - 0.0
@@ -319,7 +321,7 @@ def _boresight_target(r: float, rcs: float, cfg: SensorConfig):
 
 
 def test_radar_equation_snr_at_100m_and_range_law():
-    cfg = SensorConfig(num_azimuths=200, num_bins=2400)  # 105 m
+    cfg = SensorConfig(artefacts=False, num_azimuths=200, num_bins=2400)  # 105 m
     out = {}
     for r in (50.0, 100.0):
         scan, j = _boresight_target(r, 1.0, cfg)
@@ -337,7 +339,7 @@ def test_radar_equation_snr_at_100m_and_range_law():
 
 
 def test_range_response_width_and_sidelobes():
-    cfg = SensorConfig(num_azimuths=200, num_bins=1024, leakage_db=-100.0)
+    cfg = SensorConfig(artefacts=False, num_azimuths=200, num_bins=1024, leakage_db=-100.0)
     scan, j = _boresight_target(20.0, 10.0, cfg)  # ~80 dB SNR
     row = scan.power[j].astype(float)
     k = int(np.argmax(row))
@@ -355,7 +357,7 @@ def test_range_response_width_and_sidelobes():
 
 
 def test_beam_pattern_half_power_width():
-    cfg = SensorConfig(num_azimuths=400, num_bins=600)  # 0.9° rows
+    cfg = SensorConfig(artefacts=False, num_azimuths=400, num_bins=600)  # 0.9° rows
     scan, j = _boresight_target(20.0, 1.0, cfg)
     k = int(round(20.0 / cfg.bin_size_m - 0.5))
     prof = np.array([scan.power[i, k - 6 : k + 7].max() for i in range(j - 8, j + 9)], float)
@@ -369,7 +371,7 @@ def test_beam_pattern_half_power_width():
 
 def test_noise_floor_is_complex_gaussian_in_log_power():
     b = WorldBuilder(np.random.default_rng(12))
-    cfg = SensorConfig(num_azimuths=200, num_bins=1024, leakage_db=-100.0)
+    cfg = SensorConfig(artefacts=False, num_azimuths=200, num_bins=1024, leakage_db=-100.0)
     scan = first_scan(b, straight_ego(0.0), cfg=cfg)
     q = scan.power[:, 50:].astype(float)
     # |z|² of unit-power circular Gaussian noise is exponential, X ~ Exp(1); the stored

@@ -14,6 +14,7 @@ from fusionodom.sim import (
     check_route_name,
     write_log,
 )
+from fusionodom.sim.artefacts import ArtefactSettings
 from fusionodom.sim.sensor import BYTE10_MODES, PARITIES
 
 __all__ = ["SENSOR_OPTIONS", "add_sensor_arguments", "register", "sensor_from_args"]
@@ -34,12 +35,37 @@ _ROUTE_OPTIONS = (FieldOption(field="traffic", flag="--traffic", metavar="X"),)
 
 def add_sensor_arguments(p: argparse.ArgumentParser) -> None:
     """Options that size and configure the simulated radar (shared with make-splits)."""
-    add_field_options(p.add_argument_group("sensor"), SensorConfig, SENSOR_OPTIONS)
+    g = p.add_argument_group("sensor")
+    add_field_options(g, SensorConfig, SENSOR_OPTIONS)
+    g.add_argument(
+        "--no-artefacts",
+        nargs="*",
+        default=None,
+        choices=("interference", "vehicle", "clutter"),
+        metavar="KIND",
+        help="switch off scan artefacts (default: all on): interference streaks, "
+        "vehicle-fixed near returns, dense extended clutter; no KIND: all of them",
+    )
 
 
 def sensor_from_args(args: argparse.Namespace) -> SensorConfig:
     """The :class:`SensorConfig` the sensor options describe (raises ConfigError)."""
-    return SensorConfig(**field_values(args, SENSOR_OPTIONS))
+    return SensorConfig(
+        **field_values(args, SENSOR_OPTIONS),
+        artefacts=_artefacts(getattr(args, "no_artefacts", None)),
+    )
+
+
+def _artefacts(off: list[str] | None) -> ArtefactSettings:
+    if off is None:
+        return ArtefactSettings()
+    if not off:
+        return ArtefactSettings.coerce(False)
+    return ArtefactSettings(
+        interference="interference" not in off,
+        vehicle_returns="vehicle" not in off,
+        clutter="clutter" not in off,
+    )
 
 
 def register(sub: argparse._SubParsersAction) -> None:

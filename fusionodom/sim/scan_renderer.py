@@ -35,6 +35,7 @@ import numpy as np
 import scipy.fft as sfft
 from numpy.typing import NDArray
 
+from fusionodom.sim.artefacts import render_artefacts
 from fusionodom.sim.gather import ScanGeometry, assign_rows, gather
 from fusionodom.sim.occlusion import OcclusionBuffer
 from fusionodom.sim.scatterers import Scatterers
@@ -116,6 +117,7 @@ class ScanRenderer:
         # Noise and clutter first (they overwrite the buffer), then leakage and returns.
         field = out if out is not None else np.empty((a, model.nfft), np.complex64)
         _add_receiver(field, scene, model, geo, rng)
+        render_artefacts(field, model, geo, rng, occ)  # streaks, vehicle returns, clutter
         if deposits:
             # Interleaved (re, im) float32 view of the complex field: one add.at.
             flat = field.view(np.float32).reshape(-1)

@@ -42,6 +42,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import navtech
 from fusionodom.errors import ConfigError
+from fusionodom.sim.artefacts import ArtefactSettings
 
 __all__ = ["SensorConfig", "SensorModel", "SPEED_OF_LIGHT_M_S", "PARITIES", "BYTE10_MODES"]
 
@@ -92,6 +93,10 @@ class SensorConfig:
         occlusion_cells: azimuth cells of the occlusion buffer per revolution.
         occlusion_margin_m: a scatterer counts as visible this far behind the first
             surface in its cell (half-width of that surface's range extent in a cell).
+
+    Artefacts:
+        artefacts: interference streaks, vehicle-fixed near returns and dense extended
+            clutter (:class:`fusionodom.sim.artefacts.ArtefactSettings`; ``False``: none).
     """
 
     num_azimuths: int = navtech.AZIMUTHS
@@ -119,8 +124,12 @@ class SensorConfig:
     beam_rows: int = 24
     occlusion_cells: int = 2048
     occlusion_margin_m: float = 0.3
+    artefacts: ArtefactSettings = ArtefactSettings()
 
     def __post_init__(self) -> None:
+        # A mapping (JSON recipe) or a bool switches the artefacts (fusionodom.sim.artefacts).
+        object.__setattr__(self, "artefacts", ArtefactSettings.coerce(self.artefacts))
+
         def positive(name: str, integer: bool = False) -> None:
             v = getattr(self, name)
             ok = isinstance(v, int) if integer else isinstance(v, (int, float))
