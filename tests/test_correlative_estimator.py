@@ -13,8 +13,11 @@ from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image
 from fusionodom.geometry import between
 from fusionodom.radar.cartesian import polar_rows_to_cartesian
 from fusionodom.radar.conditioning import ConditioningSettings
+from fusionodom.radar.deskew import DeskewSettings
 
 T0 = 1_650_000_000_000_000
+#: The synthetic scans here are instantaneous (no sweep motion): no de-skew for them.
+STILL = DeskewSettings(enabled=False, doppler_shift=False)
 
 
 def pair(scene, pose_prev, pose_cur, seed=0, **kw):
@@ -31,7 +34,7 @@ def sc_shift(sc, p0):
 def test_recovers_motion_up_to_3_m_and_5_deg_at_quarter_metre_pixels():
     """Static world points seen from two known sensor poses (non-identity first pose)."""
     rng = np.random.default_rng(42)
-    est = CorrelativeEstimator(cart_resolution_m=0.25, cart_pixels=256)
+    est = CorrelativeEstimator(cart_resolution_m=0.25, cart_pixels=256, deskew=STILL)
     errs_t, errs_r = [], []
     for k in range(6):
         sc = rich_scene(100 + k)
@@ -55,12 +58,12 @@ def test_recovers_motion_up_to_3_m_and_5_deg_at_quarter_metre_pixels():
 
 
 def test_tunnel_gives_a_flat_low_confidence_volume_along_the_track():
-    rich_est = CorrelativeEstimator(cart_resolution_m=0.25)
+    rich_est = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL)
     move = (2.0, 0.2, np.deg2rad(0.5))
     a, b = pair(rich_scene(5), (0, 0, 0), move)
     rich = rich_est.estimate(a, b)
     a, b = pair(tunnel_scene(), (0, 0, 0), move)
-    tun = CorrelativeEstimator(cart_resolution_m=0.25).estimate(a, b)
+    tun = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL).estimate(a, b)
     assert rich.valid and tun.valid
     # Feature-rich: sharp and right.
     assert abs(rich.mean[0] - 2.0) < 0.05 and rich.std[0] < 0.15
@@ -78,7 +81,7 @@ def test_tunnel_gives_a_flat_low_confidence_volume_along_the_track():
 
 def test_grids_and_info():
     a, b = pair(rich_scene(6), (0, 0, 0), (1.0, -0.5, 0.01))
-    e = CorrelativeEstimator(cart_resolution_m=0.25, max_translation_m=6.0).estimate(a, b)
+    e = CorrelativeEstimator(cart_resolution_m=0.25, max_translation_m=6.0, deskew=STILL).estimate(a, b)
     g = e.grids["txy"]
     assert g.support_x[0] == pytest.approx(-6.0) and g.support_x[-1] == pytest.approx(6.0)
     i, j = np.unravel_index(np.argmax(g.scores), g.scores.shape)
@@ -96,7 +99,9 @@ def test_grids_and_info():
 def test_input_modes(mode):
     kw = dict(chirp="odd_up", body_velocity=(6.0, 0.0))
     a, b = pair(rich_scene(7), (0, 0, 0), (1.5, 0.3, 0.02), **kw)
-    est = CorrelativeEstimator(mode=mode, cart_resolution_m=0.25)
+    est = CorrelativeEstimator(
+        mode=mode, cart_resolution_m=0.25, deskew=DeskewSettings(enabled=False)
+    )
     img = scan_image(a, est.config)
     assert img.shape == ((2 if mode == "2-channel-doppler" else 1), 256, 256)
     e = est.estimate(a, b)
@@ -134,7 +139,7 @@ def test_mask_hook_callable_and_module():
         m[..., :128, :] = 1.0  # the forward half only
         return m
 
-    e = CorrelativeEstimator(cart_resolution_m=0.25, mask=keep_front).estimate(a, b)
+    e = CorrelativeEstimator(cart_resolution_m=0.25, mask=keep_front, deskew=STILL).estimate(a, b)
     assert seen == [(1, 1, 256, 256)] * 2  # once per scan
     assert e.valid and np.abs(e.mean[:2] - [1.2, 0.4]).max() < 0.1
 
@@ -142,8 +147,8 @@ def test_mask_hook_callable_and_module():
         def forward(self, img):
             return torch.full_like(img, 0.5)
 
-    e2 = CorrelativeEstimator(cart_resolution_m=0.25, mask=Half()).estimate(a, b)
-    e0 = CorrelativeEstimator(cart_resolution_m=0.25).estimate(a, b)
+    e2 = CorrelativeEstimator(cart_resolution_m=0.25, mask=Half(), deskew=STILL).estimate(a, b)
+    e0 = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL).estimate(a, b)
     # A constant mask only scales the images: normalised correlation is unchanged (to
     # float32 rounding, which the 1/16-px DFT-upsampled peak resolves: ~2e-5 m).
     np.testing.assert_allclose(e2.mean, e0.mean, atol=1e-4)
@@ -172,12 +177,12 @@ def test_previous_scan_features_are_reused(monkeypatch):
     monkeypatch.setattr(correlative_module, "scan_features", counting)
     sc = rich_scene(12)
     scans = [render_scan(sc, (1.0 * k, 0, 0), t0=T0 + 250_000 * k, seed=k) for k in range(3)]
-    est = CorrelativeEstimator(cart_resolution_m=0.25)
+    est = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL)
     first = est.estimate(scans[0], scans[1])
     est.estimate(scans[1], scans[2])
     assert len(computed) == 3  # scan 1's features are computed once for both pairs
     # Reusing them gives what a fresh estimator computes from scratch.
-    fresh = CorrelativeEstimator(cart_resolution_m=0.25).estimate(scans[0], scans[1])
+    fresh = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL).estimate(scans[0], scans[1])
     np.testing.assert_array_equal(first.mean, fresh.mean)
 
 
@@ -188,3 +193,22 @@ def test_config_errors():
         CorrelativeEstimator(cart_pixels=64, cart_resolution_m=0.25, max_translation_m=20.0)
     est = fusionodom.create_estimator("correlative", cart_pixels=128, max_range_m=40.0)
     assert est.config.resolution_m == pytest.approx(80.0 / 128)
+
+
+def test_motion_distorted_pair_is_recovered_with_compensation():
+    """A sweep with 8 m/s and 0.4 rad/s of ego motion: de-skew (Doppler v, refined ω) fixes it."""
+    kw = dict(body_velocity=(8.0, 0.0), yaw_rate=0.4, chirp="even_up", distort=True)
+    sc = rich_scene(21)
+    p0 = np.zeros(3)
+    rel = np.array([2.0, 0.0, 0.1])  # 0.25 s of the same motion
+    a = render_scan(sc, p0, t0=T0, seed=1, **kw)
+    b = render_scan(sc, rel, t0=T0 + 250_000, seed=2, **kw)
+    errs = {}
+    for name, ds in (("off", STILL), ("on", DeskewSettings())):
+        e = CorrelativeEstimator(cart_resolution_m=0.25, deskew=ds).estimate(a, b)
+        errs[name] = np.hypot(*(e.mean[:2] - rel[:2]))
+        if name == "on":
+            assert e.info["deskew_source"] == "doppler"
+    # Measured: 0.055 m without, 0.004 m with compensation (a cold start: both scans
+    # are re-imaged with the refined yaw rate).
+    assert errs["on"] < 0.015 and errs["off"] > 3 * errs["on"], errs

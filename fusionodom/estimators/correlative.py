@@ -53,7 +53,7 @@ from fusionodom.estimators.correlation import (
 from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.radar.cartesian import CartesianGeometry, polar_rows_to_cartesian
-from fusionodom.radar.conditioning import ConditioningSettings, condition_polar
+from fusionodom.radar.conditioning import ConditioningSettings, condition_polar, decimate_bins
 from fusionodom.radar.deskew import DeskewSettings, compensate_rows
 from fusionodom.radar.doppler_split import channel_rows
 from fusionodom.registry import register_estimator
@@ -204,21 +204,28 @@ def scan_image(
         EstimatorError: ``2-channel-doppler`` on a scan without modulation.
     """
     geo = config.geometry
-    polar = condition_polar(scan.power_float, scan.ranges, config.conditioning)
-    if config.antialias_range:
-        k = int(round(config.resolution_m / scan.bin_size_m))
-        if k > 1:
-            polar = uniform_filter1d(polar, size=k, axis=1, mode="nearest")
-    if twist is not None and config.deskew.active:
+    polar = scan.power_float
+    bin_m, offset_m = scan.bin_size_m, scan.range_offset_m
+    compensate = twist is not None and config.deskew.active
+    k = int(round(config.resolution_m / scan.bin_size_m)) if config.antialias_range else 1
+    if k > 1:
+        polar = uniform_filter1d(polar, size=k, axis=1, mode="nearest")
+    s = 1
+    if config.conditioning.enabled or compensate:
+        # Bins averaged over a pixel need no more than two samples per pixel: conditioning
+        # and compensation then work on 1/s of the bins (s ≈ 5 at 0.5 m/px).
+        s = max(1, k // 2)
+        polar, bin_m, offset_m = decimate_bins(polar, bin_m, offset_m, s)
+        ranges = offset_m + (np.arange(polar.shape[1]) + 0.5) * bin_m
+        polar = condition_polar(polar, ranges, config.conditioning, bins_per_sample=s)
+    if compensate:
         chans = [
-            compensate_rows(scan, polar, rows, geo, twist, config.deskew)
+            compensate_rows(scan, polar, rows, geo, twist, config.deskew, bin_m, offset_m)
             for rows in _rows_for_mode(scan, config.mode)
         ]
     else:
         chans = [
-            polar_rows_to_cartesian(
-                polar[rows], scan.azimuths[rows], scan.bin_size_m, scan.range_offset_m, geo
-            )
+            polar_rows_to_cartesian(polar[rows], scan.azimuths[rows], bin_m, offset_m, geo)
             for rows in _rows_for_mode(scan, config.mode)
         ]
     return np.stack(chans).astype(np.float32, copy=False)
@@ -300,6 +307,13 @@ class CorrelativeEstimator:
             dt = (current.timestamp - previous.timestamp) * 1e-6
             if self.config.deskew.active and self.config.deskew.refine:
                 self._motion.observe(res.pose[0].double().cpu().numpy(), dt, current)
+                if self._motion.cold(previous):
+                    # A cold start: the previous scan was imaged without a yaw rate; the
+                    # same twist serves both (the pair's motion) so that they agree.
+                    fp = self._features(previous)
+                    if isinstance(fp, str):
+                        return invalid_estimate(self.name, fp)
+                    self._cache.put(previous, fp)
                 fc = self._features(current)
                 if isinstance(fc, str):
                     return invalid_estimate(self.name, fc)

@@ -35,6 +35,7 @@ class MotionSource:
         self.doppler = doppler or DopplerConfig()
         self._last: NDArray[np.float64] | None = None
         self._last_scan_us: int | None = None
+        self._cold: dict[int, bool] = {}
         self._used: dict[int, tuple[str, NDArray[np.float64] | None]] = {}
 
     def set_prior(self, twist: NDArray[np.float64] | None) -> None:
@@ -60,9 +61,16 @@ class MotionSource:
         if tw is None and s.velocity_source in ("auto", "previous") and self._last is not None:
             src, tw = "previous", self._last.copy()
         self._used[int(scan.timestamp)] = (src, tw)
+        self._cold[int(scan.timestamp)] = self._last is None
+        if len(self._cold) > 16:
+            self._cold.pop(next(iter(self._cold)))
         if len(self._used) > 16:
             self._used.pop(next(iter(self._used)))
         return tw
+
+    def cold(self, scan: RadarScan) -> bool:
+        """Whether ``scan`` was compensated before any estimate (no yaw rate known)."""
+        return self._cold.get(int(scan.timestamp), True)
 
     def observe(self, pose: NDArray[np.float64], dt_s: float, scan: RadarScan) -> None:
         """Record the estimate ``pose`` over ``dt_s`` seconds as the latest twist."""

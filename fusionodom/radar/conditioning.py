@@ -29,7 +29,13 @@ from scipy.ndimage import uniform_filter1d
 from fusionodom.errors import ConfigError
 from fusionodom.radar.zigzag import denoise_profiles
 
-__all__ = ["SPECKLE_FILTERS", "ConditioningSettings", "condition_polar", "ca_cfar"]
+__all__ = [
+    "SPECKLE_FILTERS",
+    "ConditioningSettings",
+    "condition_polar",
+    "ca_cfar",
+    "decimate_bins",
+]
 
 SPECKLE_FILTERS = ("none", "cen", "cfar")
 
@@ -103,15 +109,42 @@ def ca_cfar(
     return np.maximum(x - scale * mu, 0.0).astype(np.float32)
 
 
+def decimate_bins(
+    polar: NDArray[np.floating], bin_size_m: float, range_offset_m: float, step: int
+) -> tuple[NDArray[np.floating], float, float]:
+    """Every ``step``-th range bin of ``(A, B)`` rows, with the new bin geometry.
+
+    Bin ``i' `` of the result is bin ``step·i'`` of the input, whose centre
+    ``offset + (step·i' + ½)·bin`` is ``offset' + (i' + ½)·bin'`` with ``bin' = step·bin``
+    and ``offset' = offset + ½·bin·(1 − step)``. Use on rows already averaged over
+    ``≥ step`` bins (anti-aliased), where nothing is lost.
+
+    Returns:
+        ``(rows, bin_size_m', range_offset_m')``.
+    """
+    if step <= 1:
+        return polar, bin_size_m, range_offset_m
+    return (
+        np.ascontiguousarray(polar[:, ::step]),
+        bin_size_m * step,
+        range_offset_m + 0.5 * bin_size_m * (1 - step),
+    )
+
+
 def condition_polar(
-    polar: NDArray[np.floating], ranges_m: NDArray[np.floating], settings: ConditioningSettings
+    polar: NDArray[np.floating],
+    ranges_m: NDArray[np.floating],
+    settings: ConditioningSettings,
+    bins_per_sample: float = 1.0,
 ) -> NDArray[np.float32]:
     """Conditioned copy of ``(A, B)`` polar power (float, e.g. ``scan.power_float``).
 
     Args:
         polar: ``(A, B)`` rows of power (any non-negative scale).
-        ranges_m: ``(B,)`` centre range of each bin (m).
+        ranges_m: ``(B,)`` centre range of each column (m).
         settings: what to apply.
+        bins_per_sample: sensor bins per column (after :func:`decimate_bins`); the
+            settings' widths in bins (Cen σ, CFAR windows) are scaled by it.
 
     Returns:
         ``(A, B)`` float32, non-negative.
@@ -127,12 +160,17 @@ def condition_polar(
     x[:, near] = 0.0
     if settings.background:
         # The median over azimuth is what every direction shares: noise floor, rings,
-        # leakage tails. np.partition is O(A) per bin.
-        x -= np.median(x, axis=0, keepdims=True)
+        # leakage tails. Every other row (both modulations) estimates it as well.
+        x -= np.median(x[::2], axis=0, keepdims=True)
         np.maximum(x, 0.0, out=x)
+    b = float(bins_per_sample)
     if settings.speckle == "cen":
-        x = denoise_profiles(x, sigma_bins=settings.cen_sigma_bins, z_q=settings.cen_z_q, soft=True)
+        x = denoise_profiles(
+            x, sigma_bins=max(settings.cen_sigma_bins / b, 1.0), z_q=settings.cen_z_q, soft=True
+        )
     elif settings.speckle == "cfar":
-        x = ca_cfar(x, settings.cfar_window_bins, settings.cfar_guard_bins, settings.cfar_scale)
+        win = max(1, int(round(settings.cfar_window_bins / b)))
+        guard = int(round(settings.cfar_guard_bins / b))
+        x = ca_cfar(x, win, guard, settings.cfar_scale)
     x[:, near] = 0.0
     return x

@@ -249,11 +249,29 @@ def compensate_rows(
     geometry: CartesianGeometry,
     twist: NDArray[np.float64],
     settings: DeskewSettings,
+    bin_size_m: float | None = None,
+    range_offset_m: float | None = None,
 ) -> NDArray[np.float32]:
-    """``(N, N)`` compensated Cartesian image of ``polar[rows]`` (numpy in, numpy out)."""
+    """``(N, N)`` compensated Cartesian image of ``polar[rows]`` (numpy in, numpy out).
+
+    ``bin_size_m`` / ``range_offset_m`` describe ``polar``'s columns when they differ
+    from the scan's (decimated rows); the row timing comes from ``scan``.
+    """
+    timing = scan_timing(scan, rows)
+    if bin_size_m is not None or range_offset_m is not None:
+        timing = PolarTiming(
+            azimuths=timing.azimuths,
+            times_s=timing.times_s,
+            chirp=timing.chirp,
+            bin_size_m=timing.bin_size_m if bin_size_m is None else float(bin_size_m),
+            range_offset_m=(
+                timing.range_offset_m if range_offset_m is None else float(range_offset_m)
+            ),
+            beta_s=timing.beta_s,
+        )
     img = compensated_cartesian(
         torch.from_numpy(np.ascontiguousarray(polar[rows], dtype=np.float32)),
-        scan_timing(scan, rows),
+        timing,
         geometry,
         torch.as_tensor(np.asarray(twist, dtype=np.float64)),
         deskew=settings.enabled,

@@ -242,7 +242,7 @@ def _refine_rotation(
 ) -> RotationResult:
     """θ from the DFT-upsampled rotation scores (the same ``c(s)`` as ``rot.scores``)."""
     n = polar_prev.shape[-1]
-    cross = (torch.conj(torch.fft.rfft(polar_cur, dim=-1)) * torch.fft.rfft(polar_prev, dim=-1))
+    cross = torch.conj(torch.fft.rfft(polar_cur, dim=-1)) * torch.fft.rfft(polar_prev, dim=-1)
     pos = refine_rotation_peak(cross.mean(-2) / n, n, rot.scores.argmax(-1), sub)
     half = torch.pi / 2.0
     theta = torch.remainder(pos * rot.step + half, torch.pi) - half
