@@ -81,7 +81,8 @@ def test_tunnel_gives_a_flat_low_confidence_volume_along_the_track():
 
 def test_grids_and_info():
     a, b = pair(rich_scene(6), (0, 0, 0), (1.0, -0.5, 0.01))
-    e = CorrelativeEstimator(cart_resolution_m=0.25, max_translation_m=6.0, deskew=STILL).estimate(a, b)
+    est = CorrelativeEstimator(cart_resolution_m=0.25, max_translation_m=6.0, deskew=STILL)
+    e = est.estimate(a, b)
     g = e.grids["txy"]
     assert g.support_x[0] == pytest.approx(-6.0) and g.support_x[-1] == pytest.approx(6.0)
     i, j = np.unravel_index(np.argmax(g.scores), g.scores.shape)
