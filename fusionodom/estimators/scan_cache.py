@@ -53,15 +53,6 @@ class ScanCache(Generic[V]):
         """Store (or replace) the value for ``scan``."""
         self._lru.put((id(scan), int(scan.timestamp)), (scan, value))
 
-    def put(self, scan: RadarScan, value: V) -> None:
-        """Store (or replace) the value for ``scan``."""
-        if self.maxsize > 0:
-            key = (id(scan), int(scan.timestamp))
-            self._entries[key] = (scan, value)
-            self._entries.move_to_end(key)
-            while len(self._entries) > self.maxsize:
-                self._entries.popitem(last=False)
-
     def clear(self) -> None:
         """Drop every entry."""
         self._lru.clear()
