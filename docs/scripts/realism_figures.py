@@ -41,19 +41,26 @@ def conditioning_figure(out: Path) -> Path:
     scan = boreas()
     raw_cfg = CorrelativeConfig(conditioning=ConditioningSettings(enabled=False))
     cfg = CorrelativeConfig()
+    cen = CorrelativeConfig(conditioning=ConditioningSettings(speckle="cen"))
     raw = scan_image(scan, raw_cfg)[0]
     done = scan_image(scan, cfg)[0]
+    cen_img = scan_image(scan, cen)[0]
     ext = cfg.geometry.half_extent_m
-    fig, ax = plt.subplots(1, 2, figsize=(10, 5.2))
-    for a, img, title in ((ax[0], raw, "raw"), (ax[1], done, "conditioned (default)")):
+    fig, ax = plt.subplots(1, 3, figsize=(15, 5.2))
+    panels = (
+        (ax[0], raw, "raw"),
+        (ax[1], done, "conditioned (default: blank, background)"),
+        (ax[2], cen_img, "+ Cen speckle filter (speckle='cen')"),
+    )
+    for a, img, title in panels:
         hi = np.percentile(img, 99.7)
         a.imshow(img, cmap="magma", vmin=0, vmax=hi, extent=(-ext, ext, -ext, ext))
-        a.set_title(f"Boreas scan, {title}")
+        a.set_title(f"Boreas scan, {title}", fontsize=9)
         a.set_xlabel("y (m, right)")
         a.set_ylabel("x (m, forward)")
     fig.suptitle(
-        "Input conditioning: first 2.5 m blanked, per-range median over azimuth removed, "
-        "Cen filter (σ 15 bins, z 2.5, soft)",
+        "Input conditioning: first 2.5 m blanked, per-range median over azimuth removed; "
+        "optional Cen filter (σ 15 bins, z 2.5, soft)",
         fontsize=9,
     )
     fig.tight_layout()

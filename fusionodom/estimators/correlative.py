@@ -258,6 +258,8 @@ class CorrelativeEstimator:
         self.device = torch.device(self.config.device)
         self._cache: ScanCache[ScanFeatures | str] = ScanCache(self.config.cache_size)
         self._motion = MotionSource(self.config.deskew)
+        #: current scan → previous scan whose pair refined its cached features
+        self._refined: dict[int, int] = {}
 
     # ------------------------------------------------------------------ per scan
     def _masked_image(self, scan: RadarScan) -> torch.Tensor:
@@ -305,7 +307,9 @@ class CorrelativeEstimator:
                 return invalid_estimate(self.name, fp if isinstance(fp, str) else str(fc))
             res = match_features(fp, fc, self.settings)
             dt = (current.timestamp - previous.timestamp) * 1e-6
-            if self.config.deskew.active and self.config.deskew.refine:
+            pair = (int(previous.timestamp), int(current.timestamp))
+            refined = self._refined.get(pair[1]) == pair[0]  # cached from an earlier call
+            if self.config.deskew.active and self.config.deskew.refine and not refined:
                 self._motion.observe(res.pose[0].double().cpu().numpy(), dt, current)
                 if self._motion.cold(previous):
                     # A cold start: the previous scan was imaged without a yaw rate; the
@@ -318,6 +322,9 @@ class CorrelativeEstimator:
                 if isinstance(fc, str):
                     return invalid_estimate(self.name, fc)
                 self._cache.put(current, fc)
+                self._refined[pair[1]] = pair[0]
+                if len(self._refined) > 2 * max(self.config.cache_size, 1):
+                    self._refined.pop(next(iter(self._refined)))
                 res = match_features(fp, fc, self.settings)
         est = self._to_estimate(res, self._motion.info(current))
         self._motion.observe(est.mean, dt, current)

@@ -8,7 +8,8 @@ at zero shift in every pair of scans, pulling a correlative matcher's estimate s
 * **the per-range background**: the receiver's noise floor after range compensation,
   range rings and interference residue, the same at every azimuth;
 * **speckle and noise**: most of the image's energy on a noisy scan, uncorrelated
-  between scans but lowering the correlation peak's contrast.
+  between scans but lowering the correlation peak's contrast (a detector is optional:
+  with motion compensation on, the simulated routes matched better without one).
 
 :func:`condition_polar` removes them in that order: it blanks ``r < min_range_m``,
 subtracts the per-range median over azimuth (what is the same in every direction),
@@ -50,7 +51,9 @@ class ConditioningSettings:
             range of the pyboreas loader for the Navtech sensors; 0 keeps them.
         background: subtract the per-range median over azimuth and clamp at 0.
         speckle: ``"cen"`` (Cen 2018 floor + threshold, soft), ``"cfar"``
-            (cell-averaging CFAR along range) or ``"none"``.
+            (cell-averaging CFAR along range) or ``"none"`` (default: on the simulated
+            campus route with de-skew, ``"none"`` gave 0.012 m median error against
+            0.019 m with ``"cen"``; ``docs/estimators.md``).
         cen_sigma_bins: σ of the Cen filter's floor (range bins).
         cen_z_q: Cen threshold (noise standard deviations above the floor).
         cfar_window_bins, cfar_guard_bins: CA-CFAR training cells and guard cells on
@@ -61,7 +64,7 @@ class ConditioningSettings:
     enabled: bool = True
     min_range_m: float = 2.5
     background: bool = True
-    speckle: str = "cen"
+    speckle: str = "none"
     cen_sigma_bins: float = 15.0
     cen_z_q: float = 2.5
     cfar_window_bins: int = 40
