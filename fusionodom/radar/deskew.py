@@ -29,7 +29,7 @@ At ``ξ = 0`` both steps reduce to the plain projection of
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import torch
@@ -258,17 +258,10 @@ def compensate_rows(
     from the scan's (decimated rows); the row timing comes from ``scan``.
     """
     timing = scan_timing(scan, rows)
-    if bin_size_m is not None or range_offset_m is not None:
-        timing = PolarTiming(
-            azimuths=timing.azimuths,
-            times_s=timing.times_s,
-            chirp=timing.chirp,
-            bin_size_m=timing.bin_size_m if bin_size_m is None else float(bin_size_m),
-            range_offset_m=(
-                timing.range_offset_m if range_offset_m is None else float(range_offset_m)
-            ),
-            beta_s=timing.beta_s,
-        )
+    if bin_size_m is not None:
+        timing = replace(timing, bin_size_m=float(bin_size_m))
+    if range_offset_m is not None:
+        timing = replace(timing, range_offset_m=float(range_offset_m))
     img = compensated_cartesian(
         torch.from_numpy(np.ascontiguousarray(polar[rows], dtype=np.float32)),
         timing,
