@@ -213,3 +213,17 @@ def test_motion_distorted_pair_is_recovered_with_compensation():
     # Measured: 0.055 m without, 0.004 m with compensation (a cold start: both scans
     # are re-imaged with the refined yaw rate).
     assert errs["on"] < 0.015 and errs["off"] > 3 * errs["on"], errs
+
+
+def test_nested_settings_from_a_json_style_mapping():
+    est = fusionodom.create_estimator(
+        "correlative", deskew={"refine": False}, conditioning={"speckle": "cfar"},
+        subpixel={"upsample": 8},
+    )
+    assert est.config.deskew == DeskewSettings(refine=False)
+    assert est.config.conditioning == ConditioningSettings(speckle="cfar")
+    assert est.config.subpixel.upsample == 8
+    with pytest.raises(fusionodom.ConfigError, match="deskew"):
+        fusionodom.create_estimator("correlative", deskew={"bogus": 1})
+    with pytest.raises(fusionodom.ConfigError, match="subpixel"):
+        fusionodom.create_estimator("correlative", subpixel=3)

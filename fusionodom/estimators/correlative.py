@@ -31,7 +31,7 @@ first image channel.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -130,6 +130,19 @@ class CorrelativeConfig:
     deskew: DeskewSettings = DeskewSettings()
 
     def __post_init__(self) -> None:
+        # Nested settings given as mappings (a JSON config) become their dataclasses.
+        for name, cls in (
+            ("subpixel", SubpixelSettings),
+            ("conditioning", ConditioningSettings),
+            ("deskew", DeskewSettings),
+        ):
+            value = getattr(self, name)
+            if isinstance(value, Mapping):
+                object.__setattr__(self, name, cls(**value))
+            elif not isinstance(value, cls):
+                raise ConfigError(
+                    f"correlative option {name} must be a {cls.__name__} or a mapping of its fields"
+                )
         if self.mode not in CORRELATIVE_MODES:
             raise ConfigError(
                 f"correlative mode must be one of {', '.join(CORRELATIVE_MODES)}; got {self.mode!r}"
