@@ -1,12 +1,16 @@
 """fusionodom: Doppler-aware odometry from FMCW scanning radar.
 
-Importing the package registers the built-in estimators and fusers and the
-``fusionodom/RadarReplay-v0`` Gymnasium environment.
+Importing the package registers the built-in estimators and fusers by name, lazily:
+``import fusionodom`` loads neither torch, GTSAM, filterpy, Gymnasium, timm nor OpenCV;
+each is imported when a component that needs it is first created (or its name first
+accessed). The ``fusionodom/RadarReplay-v0`` Gymnasium environment is registered by
+``import fusionodom.envs`` — here too when Gymnasium is already imported.
 """
 
-import fusionodom.envs  # noqa: F401  (registers fusionodom/RadarReplay-v0)
-import fusionodom.estimators  # noqa: F401  (registration)
-import fusionodom.fusers  # noqa: F401  (registration)
+import sys as _sys
+
+import fusionodom.estimators  # noqa: F401  (lazy registration)
+import fusionodom.fusers  # noqa: F401  (lazy registration)
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D
 from fusionodom.errors import (
     ConfigError,
@@ -20,18 +24,32 @@ from fusionodom.errors import (
     ScanOrderError,
     SimulationError,
 )
-from fusionodom.io import LogWriter, RadarConfig, RadarLog
-from fusionodom.pipeline import Pipeline, PipelineConfig, PipelineStep, Trajectory  # noqa: E402
 from fusionodom.registry import (
     create_estimator,
     create_fuser,
+    lazy_attributes,
     list_estimators,
     list_fusers,
     register_estimator,
     register_fuser,
 )
 
+if "gymnasium" in _sys.modules:  # registering costs nothing once Gymnasium is loaded
+    import fusionodom.envs  # noqa: F401
+
 __version__ = "0.1.0"
+
+_LAZY = {
+    "LogWriter": ".io",
+    "RadarConfig": ".io",
+    "RadarLog": ".io",
+    "Pipeline": ".pipeline",
+    "PipelineConfig": ".pipeline",
+    "PipelineStep": ".pipeline",
+    "Trajectory": ".pipeline",
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
+del lazy_attributes
 
 __all__ = [
     "ConfigError",

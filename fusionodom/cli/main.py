@@ -1,58 +1,128 @@
-"""Entry point of the ``fusionodom`` command."""
+"""Entry point of the ``fusionodom`` command.
+
+Subcommands are a table of ``name -> module`` entries (:data:`SUBCOMMANDS`); each
+module exposes ``register(subparsers)``. Only the module of the subcommand being run
+is imported, so ``fusionodom --help`` and ``fusionodom info LOG`` start without
+loading torch, GTSAM or matplotlib. To add a subcommand, add one :class:`Subcommand`
+row (its ``help`` is the line ``fusionodom --help`` shows; a test checks it matches
+the module's own).
+"""
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import logging
 import os
 import sys
 from collections.abc import Sequence
+from dataclasses import dataclass
 
 from fusionodom.errors import FusionOdomError
 
-__all__ = ["build_parser", "main", "SUBCOMMANDS"]
+__all__ = ["Subcommand", "SUBCOMMANDS", "build_parser", "main"]
 
-#: Subcommand modules, in the order ``--help`` lists them. A module that is missing
-#: (a feature not built yet) is simply not offered.
-SUBCOMMANDS = (
-    "fusionodom.cli.info",
-    "fusionodom.cli.simulate",
-    "fusionodom.cli.splits",
-    "fusionodom.cli.run",
-    "fusionodom.cli.evaluate",
-    "fusionodom.cli.export",
-    "fusionodom.cli.demo",
+
+@dataclass(frozen=True)
+class Subcommand:
+    """One row of the subcommand table.
+
+    Attributes:
+        name: what the user types (``fusionodom NAME``).
+        module: the module whose ``register(subparsers)`` adds the full parser.
+        help: the one-line summary ``fusionodom --help`` lists.
+    """
+
+    name: str
+    module: str
+    help: str
+
+
+#: Subcommands, in the order ``--help`` lists them. A module that is missing (a
+#: feature not built yet) is simply not offered.
+SUBCOMMANDS: tuple[Subcommand, ...] = (
+    Subcommand("info", "fusionodom.cli.info", "print what a radar log holds"),
+    Subcommand(
+        "simulate",
+        "fusionodom.cli.simulate",
+        "write a simulated Doppler radar log (wall, tunnel, campus, mixed)",
+    ),
+    Subcommand(
+        "make-splits",
+        "fusionodom.cli.splits",
+        "simulate train/val/test logs from disjoint seeds and route mixes",
+    ),
+    Subcommand("run", "fusionodom.cli.run", "estimate odometry for one radar log"),
+    Subcommand(
+        "evaluate",
+        "fusionodom.cli.evaluate",
+        "KITTI metrics of an odometry file against ground truth",
+    ),
+    Subcommand(
+        "export",
+        "fusionodom.cli.export",
+        "write an odometry CSV as a TUM, KITTI or Oxford trajectory file",
+    ),
+    Subcommand(
+        "demo",
+        "fusionodom.cli.demo",
+        "simulate an RDD-like log and compare scan matching, Doppler and the fusers",
+    ),
 )
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The top-level parser with every available subcommand."""
+def _available(entry: Subcommand) -> bool:
+    try:
+        return importlib.util.find_spec(entry.module) is not None
+    except ModuleNotFoundError:
+        return False
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The top-level parser.
+
+    Args:
+        command: build only this subcommand's full parser (importing its module) and
+            list the others by name and help line; ``None`` builds every subcommand
+            fully.
+    """
     parser = argparse.ArgumentParser(
         prog="fusionodom",
         description=(
             "Doppler-aware radar odometry from FMCW scanning radar: read Navtech logs, "
-            "simulate RDD-like logs, estimate and fuse motion, and score trajectories."
+            "simulate RDD-like logs, estimate and fuse motion, and score trajectories. "
+            "'fusionodom COMMAND --help' explains each command's options."
         ),
     )
     parser.add_argument(
         "-v", "--verbose", action="count", default=0, help="more log output (-v: info, -vv: debug)"
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name in SUBCOMMANDS:
-        try:
-            module = importlib.import_module(name)
-        except ModuleNotFoundError as exc:
-            if exc.name == name:
-                continue
-            raise
-        module.register(sub)
+    for entry in SUBCOMMANDS:
+        if not _available(entry):
+            continue
+        if command is None or entry.name == command:
+            importlib.import_module(entry.module).register(sub)
+        else:
+            sub.add_parser(entry.name, help=entry.help, description=entry.help)
     return parser
+
+
+def _command_of(argv: Sequence[str]) -> str:
+    """The subcommand named in ``argv`` (the first non-option word), or ``""``."""
+    for word in argv:
+        if word == "--":
+            break
+        if not word.startswith("-"):
+            return word
+    return ""
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the process exit status."""
-    parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser(_command_of(argv))
     args = parser.parse_args(argv)
     level = logging.WARNING - 10 * min(args.verbose, 2)
     logging.basicConfig(level=level, format="%(levelname)s %(name)s: %(message)s")

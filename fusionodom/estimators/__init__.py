@@ -1,14 +1,32 @@
 """Motion estimators: the contract and the built-in implementations.
 
 Importing this package registers ``correlative`` (Fourier correlative scan matching)
-and ``doppler`` (training-free Doppler velocity).
+and ``doppler`` (training-free Doppler velocity) as lazy registry entries: their
+modules (and torch) are imported when an estimator is first created or one of the
+names below is first accessed.
 """
 
-from fusionodom.estimators.base import Estimator
-from fusionodom.estimators.correlative import CorrelativeConfig, CorrelativeEstimator
-from fusionodom.estimators.doppler import DopplerConfig, DopplerEstimator
+from fusionodom.registry import ESTIMATORS, lazy_attributes
+
+#: Built-in estimators: registry name -> "module:class".
+BUILTIN_ESTIMATORS = {
+    "correlative": "fusionodom.estimators.correlative:CorrelativeEstimator",
+    "doppler": "fusionodom.estimators.doppler:DopplerEstimator",
+}
+for _name, _spec in BUILTIN_ESTIMATORS.items():
+    ESTIMATORS.register_lazy(_name, _spec)
+
+_LAZY = {
+    "Estimator": ".base",
+    "CorrelativeConfig": ".correlative",
+    "CorrelativeEstimator": ".correlative",
+    "DopplerConfig": ".doppler",
+    "DopplerEstimator": ".doppler",
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 __all__ = [
+    "BUILTIN_ESTIMATORS",
     "CorrelativeConfig",
     "CorrelativeEstimator",
     "DopplerConfig",

@@ -2,16 +2,37 @@
 
 Importing this package registers ``softmax`` (the paper's complementary filter),
 ``kalman`` (filterpy, constant-velocity twist), ``pose-graph`` (GTSAM, iSAM2 fixed-lag)
-and ``none`` (pass one estimator through).
+and ``none`` (pass one estimator through) as lazy registry entries: filterpy and GTSAM
+are imported only when their fuser is first created or its class first accessed.
 """
 
-from fusionodom.fusers.base import Fuser
-from fusionodom.fusers.kalman import KalmanConfig, KalmanFuser
-from fusionodom.fusers.passthrough import PassthroughConfig, PassthroughFuser
-from fusionodom.fusers.pose_graph import PoseGraphConfig, PoseGraphFuser
-from fusionodom.fusers.softmax import SoftmaxConfig, SoftmaxFuser
+from fusionodom.registry import FUSERS, lazy_attributes
+
+#: Built-in fusers: registry name -> "module:class".
+BUILTIN_FUSERS = {
+    "kalman": "fusionodom.fusers.kalman:KalmanFuser",
+    "none": "fusionodom.fusers.passthrough:PassthroughFuser",
+    "pose-graph": "fusionodom.fusers.pose_graph:PoseGraphFuser",
+    "softmax": "fusionodom.fusers.softmax:SoftmaxFuser",
+}
+for _name, _spec in BUILTIN_FUSERS.items():
+    FUSERS.register_lazy(_name, _spec)
+
+_LAZY = {
+    "Fuser": ".base",
+    "KalmanConfig": ".kalman",
+    "KalmanFuser": ".kalman",
+    "PassthroughConfig": ".passthrough",
+    "PassthroughFuser": ".passthrough",
+    "PoseGraphConfig": ".pose_graph",
+    "PoseGraphFuser": ".pose_graph",
+    "SoftmaxConfig": ".softmax",
+    "SoftmaxFuser": ".softmax",
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 __all__ = [
+    "BUILTIN_FUSERS",
     "Fuser",
     "KalmanConfig",
     "KalmanFuser",

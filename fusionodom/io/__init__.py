@@ -1,29 +1,39 @@
 """Navtech radar logs in and out (Oxford Radar RobotCar / Boreas / RDD layout).
 
 Also: dataset presets, ground truth (Oxford and Boreas), trajectory export (TUM, KITTI).
+Names are loaded on first access (PEP 562), so importing the package stays cheap;
+OpenCV is imported with the PNG codec.
 """
 
-from fusionodom.io.boreas_poses import read_boreas_radar_poses
-from fusionodom.io.config import CHIRP_CONVENTIONS, RadarConfig
-from fusionodom.io.datasets import PRESETS, DatasetPreset, resolve_radar_config
-from fusionodom.io.ground_truth import (
-    OdometryTable,
-    VelocityTable,
-    read_odometry_csv,
-    read_velocity_csv,
-    write_odometry_csv,
-    write_velocity_csv,
-)
-from fusionodom.io.log import RadarLog, is_log_dir, scan_from_rows
-from fusionodom.io.polar_png import (
-    PolarRows,
-    decode_polar_png,
-    encode_polar_png,
-    read_polar_png,
-    write_polar_png,
-)
-from fusionodom.io.trajectory_formats import write_kitti, write_tum
-from fusionodom.io.writer import LogWriter, rows_of_scan
+from fusionodom.registry import lazy_attributes
+
+_LAZY = {
+    "read_boreas_radar_poses": ".boreas_poses",
+    "CHIRP_CONVENTIONS": ".config",
+    "RadarConfig": ".config",
+    "PRESETS": ".datasets",
+    "DatasetPreset": ".datasets",
+    "resolve_radar_config": ".datasets",
+    "OdometryTable": ".ground_truth",
+    "VelocityTable": ".ground_truth",
+    "read_odometry_csv": ".ground_truth",
+    "read_velocity_csv": ".ground_truth",
+    "write_odometry_csv": ".ground_truth",
+    "write_velocity_csv": ".ground_truth",
+    "RadarLog": ".log",
+    "is_log_dir": ".log",
+    "scan_from_rows": ".log",
+    "PolarRows": ".polar_png",
+    "decode_polar_png": ".polar_png",
+    "encode_polar_png": ".polar_png",
+    "read_polar_png": ".polar_png",
+    "write_polar_png": ".polar_png",
+    "write_kitti": ".trajectory_formats",
+    "write_tum": ".trajectory_formats",
+    "LogWriter": ".writer",
+    "rows_of_scan": ".writer",
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 __all__ = [
     "CHIRP_CONVENTIONS",

@@ -1,8 +1,20 @@
-"""Radar geometry: polar → Cartesian conversion, Doppler channel split, zig-zag shifts."""
+"""Radar geometry: polar → Cartesian conversion, Doppler channel split, zig-zag shifts.
 
-from fusionodom.radar.cartesian import CartesianGeometry, polar_to_cartesian
-from fusionodom.radar.doppler_split import doppler_channels, doppler_channels_cartesian
-from fusionodom.radar.zigzag import ZigzagDetection, detect_chirp, neighbour_shifts
+Names are loaded on first access (PEP 562), so importing the package stays cheap.
+"""
+
+from fusionodom.registry import lazy_attributes
+
+_LAZY = {
+    "CartesianGeometry": ".cartesian",
+    "polar_to_cartesian": ".cartesian",
+    "doppler_channels": ".doppler_split",
+    "doppler_channels_cartesian": ".doppler_split",
+    "ZigzagDetection": ".zigzag",
+    "detect_chirp": ".zigzag",
+    "neighbour_shifts": ".zigzag",
+}
+__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
 
 __all__ = [
     "CartesianGeometry",
