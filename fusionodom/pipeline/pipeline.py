@@ -11,8 +11,9 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Iterable, Mapping
+from collections.abc import Generator, Iterable, Mapping
 from dataclasses import dataclass, field
+from itertools import islice
 from os import PathLike
 from typing import Any
 
@@ -28,6 +29,7 @@ from fusionodom.fusers.base import Fuser
 from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD
 from fusionodom.geometry import compose, inverse
 from fusionodom.io import RadarLog
+from fusionodom.io.prefetch import prefetch
 from fusionodom.pipeline.config import PRIORS, PipelineConfig
 from fusionodom.pipeline.health import reason_key
 from fusionodom.pipeline.trajectory import Trajectory
@@ -239,6 +241,7 @@ class Pipeline:
         progress: bool = True,
         skip_corrupt: bool = True,
         max_scans: int | None = None,
+        read_ahead: int = 2,
     ) -> Trajectory:
         """Run over a log (or any iterable of scans) and integrate the trajectory.
 
@@ -254,6 +257,9 @@ class Pipeline:
             progress: show a progress bar with scans per second.
             skip_corrupt: skip unreadable scans of a log instead of raising.
             max_scans: stop after this many scans.
+            read_ahead: scans of a log decoded ahead in a background thread while the
+                current one is processed (:func:`fusionodom.io.prefetch.prefetch`);
+                0 decodes in this thread.
 
         """
         if max_scans is not None and not (isinstance(max_scans, int) and max_scans >= 1):
@@ -267,7 +273,8 @@ class Pipeline:
         if isinstance(scans, RadarLog):
             self.check_log(scans)
             total = len(scans) if max_scans is None else min(max_scans, len(scans))
-            source = self._log_items(scans, skip_corrupt)
+            # islice: the read-ahead thread must not decode (or count skips) past max_scans
+            source = prefetch(islice(self._log_items(scans, skip_corrupt), total), read_ahead)
         else:
             total = max_scans
             source = ((None, s) for s in scans)
@@ -317,6 +324,8 @@ class Pipeline:
                 bridged.append(False)
         finally:
             bar.close()
+            if isinstance(source, Generator):
+                source.close()  # stops the read-ahead thread after max_scans
         if not ts:
             raise ConfigError("no readable scans: nothing to integrate")
         return Trajectory(
