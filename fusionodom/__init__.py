@@ -1,9 +1,9 @@
 """fusionodom: Doppler-aware odometry from FMCW scanning radar.
 
 Importing the package registers the built-in estimators and fusers by name, lazily:
-``import fusionodom`` loads neither torch, GTSAM, filterpy, Gymnasium, timm nor OpenCV;
-each is imported when a component that needs it is first created (or its name first
-accessed). The ``fusionodom/RadarReplay-v0`` Gymnasium environment is registered by
+``import fusionodom`` loads neither torch, GTSAM, filterpy, Gymnasium, timm, OpenCV nor
+even numpy; each is imported when a component that needs it is first created (or its
+name first accessed). The ``fusionodom/RadarReplay-v0`` Gymnasium environment is registered by
 ``import fusionodom.envs`` — here too when Gymnasium is already imported.
 """
 
@@ -11,7 +11,6 @@ import sys as _sys
 
 import fusionodom.estimators  # noqa: F401  (lazy registration)
 import fusionodom.fusers  # noqa: F401  (lazy registration)
-from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D
 from fusionodom.errors import (
     ConfigError,
     EstimateError,
@@ -40,6 +39,10 @@ if "gymnasium" in _sys.modules:  # registering costs nothing once Gymnasium is l
 __version__ = "0.1.0"
 
 _LAZY = {
+    "Estimate": ".core",
+    "RadarScan": ".core",
+    "ScoreGrid1D": ".core",
+    "ScoreGrid2D": ".core",
     "LogWriter": ".io",
     "RadarConfig": ".io",
     "RadarLog": ".io",

@@ -25,7 +25,13 @@ from fusionodom.core import RadarScan
 from fusionodom.core.lru import LRUCache
 from fusionodom.errors import ConfigError
 
-__all__ = ["CartesianGeometry", "polar_to_cartesian", "polar_rows_to_cartesian", "remap_table"]
+__all__ = [
+    "CartesianGeometry",
+    "cartesian_bins",
+    "polar_to_cartesian",
+    "polar_rows_to_cartesian",
+    "remap_table",
+]
 
 
 @dataclass(frozen=True)
@@ -116,6 +122,22 @@ def _remap_table(key: _RemapKey) -> tuple[NDArray[np.float32], NDArray[np.float3
     return mx, my
 
 
+def cartesian_bins(
+    geometry: CartesianGeometry, num_bins: int, bin_size_m: float, range_offset_m: float
+) -> int:
+    """How many leading range bins the Cartesian image reads (the rest lie outside it).
+
+    A 256² image at 0.25 m/px reaches 45 m at its corners: about 1,000 of a 3,600-bin
+    row. Converting, filtering or padding only these columns gives the same image:
+    bilinear sampling reads bins ``floor(u)`` and ``floor(u) + 1`` of the farthest
+    pixel (the corner, ``u`` as in :func:`remap_table`); one more bin covers OpenCV's
+    1/32-pixel rounding of ``u`` and the float32 rounding of the table.
+    """
+    c = float(np.abs(geometry.coords()).max())
+    u_max = (np.hypot(c, c) - range_offset_m) / bin_size_m - 0.5
+    return int(min(num_bins, max(0, int(np.floor(u_max))) + 3))
+
+
 def polar_to_cartesian(
     polar: NDArray, scan: RadarScan, geometry: CartesianGeometry
 ) -> NDArray[np.float32]:
@@ -149,7 +171,7 @@ def polar_rows_to_cartesian(
     geometry: CartesianGeometry,
 ) -> NDArray[np.float32]:
     """Convert polar rows with explicit per-row ``azimuths`` (rad) to Cartesian."""
-    polar = np.asarray(polar, dtype=np.float32)
+    polar = np.asarray(polar)
     if polar.ndim != 2 or polar.shape[0] != azimuths.size:
         raise ConfigError(f"polar image {polar.shape} does not match {azimuths.size} azimuths")
     mx, my = remap_table(
@@ -159,6 +181,9 @@ def polar_rows_to_cartesian(
         float(bin_size_m),
         float(range_offset_m),
     )
+    # Only the bins inside the image are converted and padded (same result, less work).
+    w = cartesian_bins(geometry, polar.shape[1], bin_size_m, range_offset_m)
+    polar = polar[:, :w].astype(np.float32, copy=False)
     padded = np.concatenate([polar[-1:], polar, polar[:1]], axis=0)
     return cv2.remap(
         padded, mx, my, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0.0

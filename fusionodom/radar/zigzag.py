@@ -117,21 +117,21 @@ def row_pair_shifts(
     lag = int(max_lag)
     nfft = next_fast_len(x.shape[-1] + lag + 1, real=True)
     spec = torch.fft.rfft(x, nfft, dim=-1)
-    energy = x.square().sum(-1)
+    rms = torch.linalg.vector_norm(x, dim=-1)  # √energy of each row, one fused pass
     if fi.size and np.all(se == fi + 1) and np.all(np.diff(fi) == 1):
         # Consecutive rows (the usual case): slices instead of gathers.
         s0, s1 = int(fi[0]), int(fi[-1]) + 1
         prod = torch.conj(spec[s0:s1]) * spec[s0 + 1 : s1 + 1]
-        ea, eb = energy[s0:s1], energy[s0 + 1 : s1 + 1]
+        na, nb = rms[s0:s1], rms[s0 + 1 : s1 + 1]
     else:
         i, j = torch.from_numpy(fi), torch.from_numpy(se)
         prod = torch.conj(spec[i]) * spec[j]
-        ea, eb = energy[i], energy[j]
+        na, nb = rms[i], rms[j]
     # corr[k] = Σ_r a[r] · b[r + k]: its peak is at the shift of b relative to a.
     corr = torch.fft.irfft(prod, nfft, dim=-1)
     window = torch.cat([corr[:, nfft - lag :], corr[:, : lag + 1]], dim=1)
     lags = torch.arange(-lag, lag + 1)
-    norm = (ea * eb).sqrt()
+    norm = na * nb
     window = window / norm.clamp_min(1e-12)[:, None]
     w = window.shape[-1]
     k = window.argmax(-1)
