@@ -110,7 +110,7 @@ def main() -> None:
 
     torch.set_num_threads(args.threads)
     full = {}
-    for name, path in (("3600", args.log), ("2000", args.log_2000)):
+    for path in (args.log, args.log_2000):
         if path is None:
             continue
         lg = RadarLog(path)

@@ -97,7 +97,8 @@ def main() -> None:
         print(f"after {int(k):6d} scans: peak RSS {v['peak_rss_mib']:.0f} MiB, "
               f"now {v['rss_mib']:.0f} MiB ({v['elapsed_s']:.0f} s)")
     if "peak_growth_1000_to_14000_pct" in out:
-        print(f"peak RSS growth 1,000 → 14,000 scans: {out['peak_growth_1000_to_14000_pct']:+.1f} %")
+        growth = out["peak_growth_1000_to_14000_pct"]
+        print(f"peak RSS growth 1,000 → 14,000 scans: {growth:+.1f} %")
 
 
 if __name__ == "__main__":
