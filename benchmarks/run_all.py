@@ -267,6 +267,32 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
             "our own the wall time per scan approaches the CPU time of the other parts; "
             "40 scans/s needs 25 ms per scan.")
         add("")
+    add("## What makes it faster, and what to set")
+    add("")
+    add("- **Read-ahead** (`Pipeline.run(read_ahead=2)`, `fusionodom/io/prefetch.py`): the "
+        "next scans are decoded in a background thread (OpenCV releases the GIL), so PNG "
+        "decoding overlaps the estimators. Trajectories are bit-identical with and without "
+        "it (checked in every run of this benchmark and in `tests/test_prefetch.py`).")
+    add("- **Only the bins inside the Cartesian image** are converted, anti-aliased and "
+        "padded (a 256² image at 0.25 m/px reaches 45 m of the 158 m row): "
+        "`radar/cartesian.py:cartesian_bins`; bit-identical images "
+        "(`tests/test_cartesian_crop.py`).")
+    add("- The cached remap table (already in place) against the table recomputed per scan: "
+        "the ratio above.")
+    add("- `row_pair_shifts`: the rows' norms in one fused pass instead of square + sum + "
+        "sqrt (float32 noise only: shifts differ by < 1e-4 bins).")
+    add("- **Torch threads**: on a machine whose cores are busy with other work, torch's "
+        "default of one thread per core makes its OpenMP workers spin against the other "
+        "processes (the `threads=2` rows above: several times the CPU time per scan). Use "
+        "`torch.set_num_threads(1)` (or `OMP_NUM_THREADS=1`) when the machine is shared; the "
+        "read-ahead thread then uses the second core.")
+    add("- **Start-up**: `import fusionodom` imports no torch, GTSAM, filterpy, Gymnasium, "
+        "timm, OpenCV or numpy; registry entries are `\"module:attribute\"` strings loaded "
+        "on first use, and the command line imports only the chosen subcommand's module.")
+    add("")
+    add("GPU: this machine has none, so the matcher and learned estimators were not "
+        "benchmarked on one.")
+    add("")
     add("## Start-up")
     add("")
     add("`python benchmarks/bench_startup.py`: fresh interpreter each time (`python -m "

@@ -148,6 +148,11 @@ class Registry:
         if existing is None:
             self._entries[name] = spec
 
+    def register_lazy_table(self, table: Mapping[str, str]) -> None:
+        """:meth:`register_lazy` every ``name -> "module:attribute"`` of ``table``."""
+        for name, spec in table.items():
+            self.register_lazy(name, spec)
+
     def unregister(self, name: str) -> None:
         """Remove ``name`` (for tests and plug-in reloading)."""
         self._entries.pop(name, None)

@@ -13,8 +13,7 @@ BUILTIN_ESTIMATORS = {
     "correlative": "fusionodom.estimators.correlative:CorrelativeEstimator",
     "doppler": "fusionodom.estimators.doppler:DopplerEstimator",
 }
-for _name, _spec in BUILTIN_ESTIMATORS.items():
-    ESTIMATORS.register_lazy(_name, _spec)
+ESTIMATORS.register_lazy_table(BUILTIN_ESTIMATORS)
 
 _LAZY = {
     "Estimator": ".base",

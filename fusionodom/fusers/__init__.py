@@ -15,8 +15,7 @@ BUILTIN_FUSERS = {
     "pose-graph": "fusionodom.fusers.pose_graph:PoseGraphFuser",
     "softmax": "fusionodom.fusers.softmax:SoftmaxFuser",
 }
-for _name, _spec in BUILTIN_FUSERS.items():
-    FUSERS.register_lazy(_name, _spec)
+FUSERS.register_lazy_table(BUILTIN_FUSERS)
 
 _LAZY = {
     "Fuser": ".base",
