@@ -187,7 +187,7 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
                  f"{p['1000']['peak_rss_mib']:.0f} → {p[last]['peak_rss_mib']:.0f} MiB after "
                  f"{int(last):,} scans ({g:+.1f} %)",
                  ("yes" if abs(g) <= 5 else "**no**") + ("" if last == "14000" else
-                                                         f" (run stopped at {int(last):,})")))
+                                                         f" (so far: the last probe is {int(last):,} scans)")))
     else:
         add(_row("memory flat over an hour", "not measured (run `make bench-soak`)", "—"))
     if "cpu_ratio_10000_over_100" in pg:
