@@ -186,8 +186,8 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         add(_row("memory flat over an hour (peak RSS within 5 %, 1,000 → 14,000 scans)",
                  f"{p['1000']['peak_rss_mib']:.0f} → {p[last]['peak_rss_mib']:.0f} MiB after "
                  f"{int(last):,} scans ({g:+.1f} %)",
-                 ("yes" if abs(g) <= 5 else "**no**") + ("" if last == "14000" else
-                                                         f" (so far: the last probe is {int(last):,} scans)")))
+                 ("yes" if abs(g) <= 5 else "**no**")
+                 + ("" if last == "14000" else f" (so far: last probe {int(last):,} scans)")))
     else:
         add(_row("memory flat over an hour", "not measured (run `make bench-soak`)", "—"))
     if "cpu_ratio_10000_over_100" in pg:
