@@ -197,6 +197,9 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
                  f"({pg['cpu_ratio_10000_over_100']:.2f}×); wall {a['median_ms']:.2f} → "
                  f"{b['median_ms']:.2f} ms ({pg['ratio_10000_over_100']:.2f}×)",
                  "yes" if pg["cpu_ratio_10000_over_100"] < 1.2 else "**no**"))
+    add(_row("`make bench` under 10 minutes", f"{wall_s / 60:.1f} min (load average "
+             f"{load[0]:.1f} → {load[1]:.1f} on 2 cores)",
+             "yes" if wall_s < 600 else "**no** on this loaded machine"))
     add("")
     add("## End to end: `correlative` + `doppler` + `softmax`, PNG decoding included")
     add("")
@@ -311,8 +314,11 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
     add("## Memory over an hour")
     add("")
     if soak:
-        add(f"`{soak['command']}` (`make bench-soak`, run separately: it takes about "
-            f"{soak.get('wall_s', float('nan')) / 60:.0f} min here; machine "
+        last = max(soak["probes"].values(), key=lambda v: v["elapsed_s"], default=None)
+        took = (f"it took {soak['wall_s'] / 60:.0f} min here" if "wall_s" in soak else
+                f"still running when this page was written, {last['elapsed_s'] / 60:.0f} min in"
+                if last else "just started")
+        add(f"`{soak['command']}` (`make bench-soak`, run separately: {took}; machine "
             f"{soak['machine']['cpu']}, load {soak['machine']['load_average_1min']} at start). "
             f"{soak['scans']:,} scans of {soak['shape']} streamed through the default "
             f"pipeline from memory: {soak['segment_scans']} scans rendered once by the "
