@@ -111,7 +111,7 @@ def main() -> None:
     out["ratios"]["cartesian recomputed / cached"] = (  # type: ignore[index]
         t["recomputed"].median_s / t["cached"].median_s
     )
-    put(f"scan image {shape} (crop, anti-alias, remap)",
+    put(f"scan image {shape} (anti-alias, conditioning, remap)",
         time_calls(lambda: scan_image(s, cfg), args.repeats * 2))
 
     # The matcher alone: features of the new scan, then matching with the previous.

@@ -276,8 +276,8 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         "next scans are decoded in a background thread (OpenCV releases the GIL), so PNG "
         "decoding overlaps the estimators. Trajectories are bit-identical with and without "
         "it (checked in every run of this benchmark and in `tests/test_prefetch.py`).")
-    add("- **Only the bins inside the Cartesian image** are converted, anti-aliased and "
-        "padded (a 256² image at 0.25 m/px reaches 45 m of the 158 m row): "
+    add("- **Only the bins inside the Cartesian image** are converted and padded by "
+        "`polar_rows_to_cartesian` (a 256² image at 0.25 m/px reaches 45 m of the 158 m row): "
         "`radar/cartesian.py:cartesian_bins`; bit-identical images "
         "(`tests/test_cartesian_crop.py`).")
     add("- The cached remap table (already in place) against the table recomputed per scan: "

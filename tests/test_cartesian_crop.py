@@ -8,9 +8,7 @@ import cv2
 import numpy as np
 import pytest
 from conftest import make_scan
-from scipy.ndimage import uniform_filter1d
 
-from fusionodom.estimators.correlative import CorrelativeConfig, scan_image
 from fusionodom.radar.cartesian import (
     CartesianGeometry,
     cartesian_bins,
@@ -54,11 +52,3 @@ def test_cartesian_bins_covers_the_image_corner():
     assert corner_m / 0.0438 < w < corner_m / 0.0438 + 4
     assert cartesian_bins(geo, 500, 0.0438, 0.0) == 500  # never more than the row has
 
-
-def test_scan_image_equals_the_whole_row_pipeline():
-    cfg = CorrelativeConfig(cart_pixels=64, cart_resolution_m=0.25, max_translation_m=4.0)
-    s = make_scan(azimuths=64, bins=800, bin_size=0.0438, seed=5)
-    k = int(round(cfg.resolution_m / s.bin_size_m))
-    full = uniform_filter1d(s.power_float, size=k, axis=1, mode="nearest")
-    ref = _whole_row_reference(full, s.azimuths, s.bin_size_m, s.range_offset_m, cfg.geometry)
-    np.testing.assert_array_equal(scan_image(s, cfg)[0], ref)
