@@ -18,6 +18,7 @@ LAYERS = (
     ("sim", "estimators"),
     ("pipeline", "train"),
     ("viz",),
+    ("benchmark",),
     ("cli", "envs"),
 )
 LEVEL = {pkg: i for i, layer in enumerate(LAYERS) for pkg in layer}

@@ -65,6 +65,11 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
         "write an odometry CSV as a TUM, KITTI or Oxford trajectory file",
     ),
     Subcommand(
+        "benchmark",
+        "fusionodom.cli.benchmark",
+        "the paper's Table II over seeds: splits, training, evaluation, table, figures",
+    ),
+    Subcommand(
         "demo",
         "fusionodom.cli.demo",
         "simulate an RDD-like log and compare scan matching, Doppler and the fusers",

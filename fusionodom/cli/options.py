@@ -9,6 +9,8 @@ __all__ = [
     "add_progress_option",
     "add_dataset_option",
     "add_strict_option",
+    "add_executor_options",
+    "executor_from_args",
     "positive_int",
 ]
 
@@ -64,3 +66,24 @@ def add_strict_option(p: argparse.ArgumentParser) -> None:
         help="exit with status 3 when the run is degraded (see the WARNING lines), and refuse "
         "a chirp parity the data contradicts before the run (default: warn, exit 0)",
     )
+
+
+def add_executor_options(p: argparse.ArgumentParser) -> None:
+    """``--workers`` and ``--address``: where independent tasks run (local Ray or a cluster)."""
+    p.add_argument(
+        "--workers", type=positive_int, default=1, metavar="N",
+        help="parallel tasks on a local Ray instance with N CPUs; 1 runs everything "
+        "in-process without Ray (default 1)",
+    )
+    p.add_argument(
+        "--address", default=None, metavar="ray://HOST:PORT|auto",
+        help="send the tasks to an existing Ray cluster instead (its workers must see the "
+        "output directory on a shared file system); default: none (local)",
+    )
+
+
+def executor_from_args(args: argparse.Namespace, progress: bool = True):
+    """The :class:`fusionodom.benchmark.Executor` that ``--workers`` / ``--address`` describe."""
+    from fusionodom.benchmark.executor import Executor
+
+    return Executor(workers=args.workers, address=args.address, progress=progress)

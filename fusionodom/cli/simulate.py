@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
+from pathlib import Path
 
 from tqdm import tqdm
 
 from fusionodom.cli.fields import FieldOption, add_field_options, field_values
+from fusionodom.cli.options import add_executor_options, executor_from_args
 from fusionodom.sim import (
     ROUTE_DESCRIPTIONS,
     RouteOptions,
@@ -81,7 +84,9 @@ def register(sub: argparse._SubParsersAction) -> None:
             f"gt/velocity.csv). Routes: {routes}. The same arguments give a bit-identical log."
         ),
     )
-    p.add_argument("--route", required=True, help="route name: " + ", ".join(ROUTE_DESCRIPTIONS))
+    p.add_argument("--route", required=True, nargs="+", metavar="ROUTE",
+                   help="route name(s): " + ", ".join(ROUTE_DESCRIPTIONS) + "; with several "
+                   "routes or seeds, one log per (route, seed) goes to LOG_DIR/<route>_s<seed>")
     p.add_argument(
         "--duration",
         type=float,
@@ -89,8 +94,10 @@ def register(sub: argparse._SubParsersAction) -> None:
         metavar="SECONDS",
         help="how long to drive, in seconds (whole 0.25 s scans are written)",
     )
-    p.add_argument("--seed", type=int, default=0, metavar="N", help="random seed (default 0)")
-    p.add_argument("--out", required=True, metavar="LOG_DIR", help="log directory to write")
+    p.add_argument("--seed", type=int, nargs="+", default=[0], metavar="N",
+                   help="random seed(s) (default 0)")
+    p.add_argument("--out", required=True, metavar="LOG_DIR",
+                   help="log directory to write (the parent directory for several logs)")
     p.add_argument(
         "--force",
         action="store_true",
@@ -100,13 +107,17 @@ def register(sub: argparse._SubParsersAction) -> None:
     add_field_options(p, RouteOptions, _ROUTE_OPTIONS)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_sensor_arguments(p)
+    add_executor_options(p)
     p.set_defaults(func=_run)
 
 
 def _run(args: argparse.Namespace) -> int:
-    route = check_route_name(args.route)
+    routes = [check_route_name(r) for r in args.route]
     sensor = sensor_from_args(args)
     options = RouteOptions(chase_car=not args.no_chase_car, **field_values(args, _ROUTE_OPTIONS))
+    if len(routes) * len(args.seed) > 1:
+        return _run_many(args, routes, sensor, options)
+    route, args.seed = routes[0], args.seed[0]
     bar: list[tqdm] = []
 
     def progress(done: int, total: int) -> None:
@@ -133,4 +144,21 @@ def _run(args: argparse.Namespace) -> int:
         f"wrote {summary.scans} scans ({summary.duration_s:.2f} s, {summary.distance_m:.0f} m "
         f"driven) of route {summary.route} (seed {summary.seed}) to {summary.path}"
     )
+    return 0
+
+
+def _run_many(
+    args: argparse.Namespace, routes: list[str], sensor: SensorConfig, options: RouteOptions
+) -> int:
+    """One log per (route, seed) under ``--out``, as parallel tasks with ``--workers``."""
+    from fusionodom.benchmark.plan import simulate_calls
+
+    logs = [
+        (r, s, args.duration, Path(args.out) / f"{r}_s{s}") for r in routes for s in args.seed
+    ]
+    calls = simulate_calls(logs, sensor, force=args.force, options=dataclasses.asdict(options))
+    results = executor_from_args(args, progress=not args.quiet).map(calls, desc="simulate")
+    for (r, s, _, path), res in zip(logs, results, strict=True):
+        print(f"wrote {res['scans']} scans ({res['distance_m']:.0f} m driven) of route {r} "
+              f"(seed {s}) to {path}")
     return 0

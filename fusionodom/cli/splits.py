@@ -8,6 +8,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from fusionodom.cli.fields import FieldOption, add_field_options, field_help, field_values
+from fusionodom.cli.options import add_executor_options, executor_from_args
 from fusionodom.cli.simulate import add_sensor_arguments, sensor_from_args
 from fusionodom.errors import ConfigError
 from fusionodom.sim import num_scans
@@ -62,6 +63,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--dry-run", action="store_true", help="print the plan, write nothing")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     add_sensor_arguments(p)
+    add_executor_options(p)
     p.set_defaults(func=_run)
 
 
@@ -97,7 +99,13 @@ def _run(args: argparse.Namespace) -> int:
         print(f"{len(plan)} logs, {total} scans of {sensor.num_azimuths} x {sensor.num_bins}")
         return 0
     done_before = {}
-    with tqdm(total=total, unit="scan", desc="make-splits", disable=args.quiet) as bar:
+    executor = executor_from_args(args, progress=not args.quiet)
+    parallel = executor.uses_ray and (
+        lambda todo: _write_many(executor, todo, sensor, force=args.force or args.resume)
+    )
+    with tqdm(
+        total=total, unit="scan", desc="make-splits", disable=args.quiet or bool(parallel)
+    ) as bar:
 
         def progress(item, done: int, _n: int) -> None:
             bar.update(done - done_before.get(item.path, 0))
@@ -111,6 +119,7 @@ def _run(args: argparse.Namespace) -> int:
             force=args.force,
             resume=args.resume,
             progress=progress,
+            write_many=parallel or None,
         )
     by_split = {s.name: sum(1 for e in entries if e["split"] == s.name) for s in recipe.splits}
     print(
@@ -118,3 +127,11 @@ def _run(args: argparse.Namespace) -> int:
         f"under {args.out}; manifest {args.out}/{MANIFEST}"
     )
     return 0
+
+
+def _write_many(executor, todo, sensor, *, force: bool) -> None:
+    """Simulate the logs ``[(PlannedLog, path), ...]`` as parallel tasks."""
+    from fusionodom.benchmark.plan import simulate_calls
+
+    logs = [(p.route, p.seed, p.duration_s, path) for p, path in todo]
+    executor.map(simulate_calls(logs, sensor, force=force), desc="make-splits")

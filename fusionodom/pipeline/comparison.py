@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from fusionodom.core import Estimate, RadarScan
 from fusionodom.estimators.base import Estimator
+from fusionodom.fusers.base import Fuser
 from fusionodom.io import RadarLog
 from fusionodom.pipeline.config import PipelineConfig
 from fusionodom.pipeline.evaluation import evaluate
@@ -42,6 +43,30 @@ class _Recorded:
         return self.store[key]
 
 
+class _FuserLog:
+    """Passes every call to a fuser and keeps the scalar diagnostics of each answer."""
+
+    def __init__(self, inner: Fuser) -> None:
+        self.inner = inner
+        self.name = inner.name
+        self.info: list[dict[str, float]] = []
+
+    @property
+    def inputs(self) -> tuple[str, ...]:
+        return self.inner.inputs
+
+    def reset(self) -> None:
+        self.inner.reset()
+        self.info = []
+
+    def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
+        fused = self.inner.update(estimates, dt)
+        self.info.append(
+            {k: float(v) for k, v in fused.info.items() if isinstance(v, (int, float))}
+        )
+        return fused
+
+
 @dataclass(frozen=True)
 class MethodResult:
     """One row of a comparison.
@@ -52,12 +77,15 @@ class MethodResult:
         trajectory: its trajectory.
         metrics: :func:`~fusionodom.pipeline.evaluation.evaluate` output, or ``None``
             without ground truth.
+        fuser_info: per fused step, the fuser's numeric diagnostics (e.g. the softmax
+            weights ``w_S``, ``w_D``), in the order of the trajectory's scan pairs.
     """
 
     name: str
     config: PipelineConfig
     trajectory: Trajectory
     metrics: dict[str, object] | None
+    fuser_info: tuple[dict[str, float], ...] = ()
 
 
 def compare(
@@ -85,15 +113,16 @@ def compare(
                 stores[key] = {}
                 instances[key] = _Recorded(create_estimator(n, **opts), stores[key])
             ests[n] = instances[key]
+        fuser = _FuserLog(create_fuser(cfg.fuser, **dict(cfg.fuser_options)))
         pipe = Pipeline(
             estimators=ests,
-            fuser=create_fuser(cfg.fuser, **dict(cfg.fuser_options)),
+            fuser=fuser,
             prior=cfg.prior,
             name=label,
         )
         traj = pipe.run(log, progress=progress, max_scans=max_scans)
         metrics = evaluate(gt, traj, step=step) if gt is not None else None
-        results.append(MethodResult(label, cfg, traj, metrics))
+        results.append(MethodResult(label, cfg, traj, metrics, tuple(fuser.info)))
     return results
 
 

@@ -189,6 +189,7 @@ def make_splits(
     force: bool = False,
     resume: bool = False,
     progress: Callable[[PlannedLog, int, int], None] | None = None,
+    write_many: Callable[[list[tuple[PlannedLog, Path]]], None] | None = None,
 ) -> list[dict[str, object]]:
     """Write every log of the recipe under ``out_dir`` and a ``splits.json`` manifest.
 
@@ -200,6 +201,9 @@ def make_splits(
         resume: skip logs that already exist and are complete (as many scans as
             planned, ground truth for every pair); others are (re)written.
         progress: called as ``progress(log, done_scans, total_scans)`` after each scan.
+        write_many: writes the logs to (re)write, ``[(log, path), ...]``, all at once
+            (e.g. in parallel: ``make-splits --workers``) instead of one by one here;
+            it must honour ``force`` / ``resume`` itself.
 
     Returns:
         The manifest entries (one per log).
@@ -212,12 +216,15 @@ def make_splits(
     root = Path(out_dir)
     plan = plan_splits(recipe)
     entries = []
+    todo = []
     for item in plan:
         path = root / item.path
         n = num_scans(item.duration_s, sensor)
         if resume and _complete(path, n):
             if progress is not None:
                 progress(item, n, n)
+        elif write_many is not None:
+            todo.append((item, path))
         else:
             write_log(
                 path,
@@ -231,6 +238,8 @@ def make_splits(
                 else (lambda d, t, item=item: progress(item, d, t)),
             )
         entries.append({**asdict(item), "scans": n})
+    if todo:
+        write_many(todo)
     manifest = {
         "recipe": {"seed_base": recipe.seed_base, "splits": [asdict(s) for s in recipe.splits]},
         "sensor": asdict(sensor),

@@ -1,0 +1,134 @@
+"""The rows of the comparison: the paper's Table II and the project's own.
+
+Each row is a pipeline (estimators, fuser) and, for learned rows, which trained model
+each estimator takes: ``mask:<variant>`` (the masking network G trained on that input
+variant, given to ``correlative``) or ``dave`` (DAVE-NN). Beside the paper's rows, its
+numbers on the *real* RDD (Table II of Rennie et al.: translational %, rotational
+°/km); the simulated benchmark is not that data set, so they are context, not targets.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import Any
+
+from fusionodom.estimators.correlative import CORRELATIVE_MODES
+
+__all__ = ["Row", "ROWS", "MASK_VARIANTS", "rows_for", "model_roles"]
+
+#: The four input variants of the masking network (the paper's baselines + its method).
+MASK_VARIANTS = CORRELATIVE_MODES
+
+
+@dataclass(frozen=True, kw_only=True)
+class Row:
+    """One method of the comparison.
+
+    Attributes:
+        name: the row's label (the paper's where it has one).
+        description: what the row is, for the table.
+        estimators: registered estimator names.
+        fuser: registered fuser name (``none``: the single estimator passed through).
+        fuser_options: options of the fuser.
+        models: estimator name → the trained model it uses (``mask:<variant>``,
+            ``dave``); empty for training-free rows.
+        paper: ``(translational %, rotational °/km)`` of Table II on the real RDD, or
+            ``None`` where the paper has no such row.
+        group: ``paper`` or ``project`` (the rows the paper does not have).
+    """
+
+    name: str
+    description: str
+    estimators: tuple[str, ...]
+    fuser: str
+    fuser_options: Mapping[str, Any] = field(default_factory=dict)
+    models: Mapping[str, str] = field(default_factory=dict)
+    paper: tuple[float, float] | None = None
+    group: str = "project"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "fuser_options", MappingProxyType(dict(self.fuser_options)))
+        object.__setattr__(self, "models", MappingProxyType(dict(self.models)))
+
+    @property
+    def learned(self) -> bool:
+        """Whether the row needs a trained model."""
+        return bool(self.models)
+
+    def pipeline_dict(
+        self, estimator_options: Mapping[str, Mapping[str, Any]] | None = None
+    ) -> dict[str, Any]:
+        """The row's pipeline config (without checkpoint paths), as plain data.
+
+        Args:
+            estimator_options: options by estimator name, given to the estimators that
+                run without a trained model in this row.
+        """
+        opts = dict(self.fuser_options)
+        if self.fuser == "none":
+            opts.setdefault("source", self.estimators[0])
+        est_opts = {
+            n: dict(o)
+            for n, o in (estimator_options or {}).items()
+            if n in self.estimators and n not in self.models
+        }
+        return {
+            "estimators": list(self.estimators),
+            "fuser": self.fuser,
+            "estimator_options": est_opts,
+            "fuser_options": opts,
+        }
+
+
+_MASK2 = {"correlative": "mask:2-channel-doppler"}
+_DAVE_SOFTMAX = {"velocity": "dave"}
+
+ROWS: tuple[Row, ...] = (
+    Row(name="raw", description="scan matching, no mask", estimators=("correlative",),
+        fuser="none", paper=(58.35, 34.83), group="paper"),
+    *(
+        Row(name=v, description=f"scan matching, mask G on {v}", estimators=("correlative",),
+            fuser="none", models={"correlative": f"mask:{v}"}, paper=p, group="paper")
+        for v, p in (
+            ("no-doppler-400", None),  # the paper reports it on the RRCD only
+            ("no-doppler-200", (28.03, 32.19)),
+            ("full-scan", (19.20, 35.96)),
+            ("2-channel-doppler", (5.98, 35.83)),
+        )
+    ),
+    Row(name="fused", description="2-channel mask + DAVE-NN, softmax",
+        estimators=("correlative", "dave"), fuser="softmax", fuser_options=_DAVE_SOFTMAX,
+        models={**_MASK2, "dave": "dave"}, paper=(4.59, 35.83), group="paper"),
+    Row(name="doppler", description="training-free Doppler velocity alone",
+        estimators=("doppler",), fuser="none"),
+    Row(name="dave", description="DAVE-NN alone (forward motion; no rotation)",
+        estimators=("dave",), fuser="none", models={"dave": "dave"}),
+    Row(name="2-channel-doppler+doppler", description="2-channel mask + Doppler, softmax",
+        estimators=("correlative", "doppler"), fuser="softmax", models=_MASK2),
+    Row(name="kalman", description="2-channel mask + DAVE-NN, Kalman filter",
+        estimators=("correlative", "dave"), fuser="kalman",
+        models={**_MASK2, "dave": "dave"}),
+    Row(name="pose-graph", description="2-channel mask + DAVE-NN, pose graph",
+        estimators=("correlative", "dave"), fuser="pose-graph",
+        models={**_MASK2, "dave": "dave"}),
+    Row(name="raw+doppler", description="raw scan matching + Doppler, softmax",
+        estimators=("correlative", "doppler"), fuser="softmax"),
+    Row(name="raw+doppler kalman", description="raw scan matching + Doppler, Kalman filter",
+        estimators=("correlative", "doppler"), fuser="kalman"),
+    Row(name="raw+doppler pose-graph", description="raw scan matching + Doppler, pose graph",
+        estimators=("correlative", "doppler"), fuser="pose-graph"),
+)
+
+
+def rows_for(learned: bool) -> tuple[Row, ...]:
+    """Every row, or only the training-free ones."""
+    return tuple(r for r in ROWS if learned or not r.learned)
+
+
+def model_roles(rows: tuple[Row, ...]) -> tuple[str, ...]:
+    """The trained models the rows need (``mask:<variant>``, ``dave``), in a fixed order."""
+    need = {m for r in rows for m in r.models.values()}
+    order = [f"mask:{v}" for v in MASK_VARIANTS] + ["dave"]
+    return tuple(m for m in order if m in need)
