@@ -270,3 +270,12 @@ def test_users_own_test_logs(reference, tmp_path):
     assert got == want and "raw" in got
     with pytest.raises(FusionOdomError, match="nowhere"):
         plan_benchmark(dataclasses.replace(cfg, test_logs=(str(tmp_path / "nowhere"),)))
+
+
+def test_a_failing_ray_task_raises_its_own_error(ray_session, tmp_path):
+    from fusionodom.benchmark.plan import simulate_calls
+    from fusionodom.errors import ConfigError
+
+    calls = simulate_calls([("autobahn", 1, 1.0, tmp_path / "x")], TINY_SENSOR, force=False)
+    with pytest.raises(ConfigError, match="unknown route 'autobahn'"):
+        Executor(workers=2, progress=False).map(calls)
