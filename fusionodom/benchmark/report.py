@@ -91,10 +91,15 @@ def findings(overall: Sequence[TableRow], by_route: Mapping[str, Sequence[TableR
     if rich:
         a, b = _mean(_get(rich, "fused"), tp), _mean(_get(rich, "2-channel-doppler"), tp)
         if a is not None and b is not None:
-            verdict = (
-                "Yes, as the paper observed" if a > b
-                else "**No**: here `fused` is not worse than the mask alone"
-            )
+            if a <= b:
+                verdict = "**No**: here `fused` is not worse than the mask alone"
+            elif a <= 1.5 * b:
+                verdict = "Yes, slightly, as the paper observed"
+            else:
+                verdict = (
+                    f"It is worse, but not slightly ({a / b:.1f}× the mask's error; the "
+                    "paper saw a small loss)"
+                )
             out.append(
                 "- *Is `fused` slightly worse than the mask alone on feature-rich logs "
                 f"(campus)?* {verdict} ({a:.2f} % vs {b:.2f} %)."
