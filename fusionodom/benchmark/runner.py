@@ -57,7 +57,9 @@ def _budget(config: BenchmarkConfig) -> str:
         parts.append(f"{config.train_minutes:g} min of wall clock")
     if config.train_steps is not None:
         parts.append(f"{config.train_steps} optimiser steps")
-    return " or ".join(parts) + " (whichever comes first)" if parts else "the profile's epochs"
+    if not parts:
+        return "the profile's epochs"
+    return " or ".join(parts) + (" (whichever comes first)" if len(parts) > 1 else "")
 
 
 def run_benchmark(
