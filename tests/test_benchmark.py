@@ -279,3 +279,22 @@ def test_a_failing_ray_task_raises_its_own_error(ray_session, tmp_path):
     calls = simulate_calls([("autobahn", 1, 1.0, tmp_path / "x")], TINY_SENSOR, force=False)
     with pytest.raises(ConfigError, match="unknown route 'autobahn'"):
         Executor(workers=2, progress=False).map(calls)
+
+
+def test_degraded_runs_are_warned_about(reference, tmp_path):
+    """Unreadable scans in a test log: the rows on it are flagged, in results and on stderr."""
+    import shutil
+
+    out, ref = reference
+    src = TaskStore(out).path(ref.plan.items[0].tasks[0].deps["log"].key) / "log"
+    log = shutil.copytree(src, tmp_path / "broken")
+    pngs = sorted((log / "radar").glob("*.png"))
+    for p in pngs[2:6]:  # 4 of 12 scans unreadable: over the 20 % limit
+        p.write_bytes(b"not a png")
+    cfg = dataclasses.replace(tiny_config(), learned=False, seeds=1, test_logs=(str(log),))
+    outcome = run_benchmark(cfg, tmp_path / "b", executor=Executor(threads=1, progress=False))
+    assert {w.split("`")[1] for w in outcome.warnings} == {r.name for r in outcome.table}
+    assert all(w.startswith("WARNING: ") and "unreadable" in w for w in outcome.warnings)
+    data = json.loads((tmp_path / "b" / "results.json").read_text())
+    assert data["degraded"] and data["warnings"] == list(outcome.warnings)
+    assert "degraded" in (tmp_path / "b" / "results.md").read_text()

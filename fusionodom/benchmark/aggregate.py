@@ -18,7 +18,7 @@ from fusionodom.benchmark.plan import BenchmarkPlan, EvalItem
 from fusionodom.benchmark.rows import Row
 from fusionodom.benchmark.store import TaskStore
 
-__all__ = ["Stat", "TableRow", "build_table", "pool_logs", "METRICS"]
+__all__ = ["Stat", "TableRow", "build_table", "pool_logs", "degraded_runs", "METRICS"]
 
 #: The metrics of the table, in column order.
 METRICS = ("translation_error_pct", "rotation_error_deg_per_km", "catastrophic_frames", "frames")
@@ -144,3 +144,23 @@ def build_table(
 
 def _table_row(row: Row, scope: str, stats: Mapping[str, Stat]) -> TableRow:
     return TableRow(row.name, row.description, row.group, scope, row.paper, stats)
+
+
+def degraded_runs(plan: BenchmarkPlan, store: TaskStore) -> list[str]:
+    """One ``WARNING:`` sentence per row and test log whose run was degraded.
+
+    A degraded run (an estimator without answers for many frames, frames on the motion
+    prior, unreadable scans; :mod:`fusionodom.pipeline.health`) still has numbers in
+    the table; these lines say which ones rest on such runs.
+    """
+    out = []
+    for item in plan.items:
+        for row in plan.rows:
+            m = _row_metrics(item, store, row.name) or {}
+            health = m.get("health") or {}
+            if health.get("degraded"):
+                out.append(
+                    f"WARNING: `{row.name}` on {item.log} (seed {item.seed}) is degraded: "
+                    + "; ".join(health.get("reasons", []))
+                )
+    return out

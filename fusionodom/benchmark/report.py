@@ -118,10 +118,16 @@ def write_results(
     by_route: Mapping[str, Sequence[TableRow]],
     meta: Mapping[str, Any],
     figures: Sequence[Path],
+    warnings: Sequence[str] = (),
 ) -> tuple[Path, Path]:
-    """Write ``out/results.md`` and ``out/results.json`` (each atomically)."""
+    """Write ``out/results.md`` and ``out/results.json`` (each atomically).
+
+    ``warnings``: ``WARNING:`` lines about degraded runs behind the numbers.
+    """
     data = {
         **meta,
+        "degraded": bool(warnings),
+        "warnings": list(warnings),
         "rows": [r.to_dict() for r in overall],
         "by_route": {k: [r.to_dict() for r in v] for k, v in by_route.items()},
         "findings": findings(overall, by_route),
@@ -150,6 +156,8 @@ def write_results(
         markdown_table(overall),
         "",
     ]
+    if warnings:
+        lines += ["Numbers resting on degraded runs:", "", *[f"- {w}" for w in warnings], ""]
     for route, rows in by_route.items():
         lines += [f"## Test logs of route `{route}`", "", markdown_table(rows, paper=False), ""]
     lines += ["## The paper's findings, checked", "", *data["findings"], ""]

@@ -10,7 +10,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from fusionodom.benchmark.aggregate import TableRow, build_table
+from fusionodom.benchmark.aggregate import TableRow, build_table, degraded_runs
 from fusionodom.benchmark.config import BenchmarkConfig
 from fusionodom.benchmark.executor import Executor, RunSummary
 from fusionodom.benchmark.figures import write_figures
@@ -39,6 +39,7 @@ class BenchmarkOutcome:
         by_route: the rows per simulated route.
         results_md: path of ``results.md``.
         results_json: path of ``results.json``.
+        warnings: ``WARNING:`` lines about degraded runs behind the numbers.
     """
 
     plan: BenchmarkPlan
@@ -47,6 +48,7 @@ class BenchmarkOutcome:
     by_route: dict[str, list[TableRow]]
     results_md: Path
     results_json: Path
+    warnings: tuple[str, ...] = ()
 
 
 def _budget(config: BenchmarkConfig) -> str:
@@ -136,5 +138,8 @@ def run_benchmark(
         "logs": logs,
         "config": config.to_dict(),
     }
-    md, js = write_results(out, overall=table, by_route=by_route, meta=meta, figures=figures)
-    return BenchmarkOutcome(plan, summary, table, by_route, md, js)
+    warnings = degraded_runs(plan, store)
+    md, js = write_results(
+        out, overall=table, by_route=by_route, meta=meta, figures=figures, warnings=warnings
+    )
+    return BenchmarkOutcome(plan, summary, table, by_route, md, js, tuple(warnings))

@@ -21,6 +21,7 @@ from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
 from fusionodom.pipeline import PipelineConfig, Trajectory, ground_truth_trajectory
 from fusionodom.pipeline.comparison import compare
+from fusionodom.pipeline.health import assess
 from fusionodom.pipeline.trajectory import align_relative
 from fusionodom.sim import RouteOptions, SensorConfig, write_log
 
@@ -172,7 +173,7 @@ def _evaluate(params: Mapping[str, Any], deps: Mapping, workdir: Path) -> dict[s
         if r.config.fuser == "softmax" and len(w) == len(r.trajectory) - 1:
             frames[f"w_D__{slug}"] = np.asarray(w, dtype=float)
             frames[f"w_ts__{slug}"] = r.trajectory.timestamps[1:]
-        out_rows[r.name] = dict(r.metrics or {})
+        out_rows[r.name] = {**dict(r.metrics or {}), "health": assess(r.trajectory).to_dict()}
     np.savez(workdir / FRAMES_FILE, t0=np.int64(log.timestamps[0]), **frames)
     return {"log": log.path.name, "rows": out_rows, "frames": FRAMES_FILE}
 

@@ -146,6 +146,8 @@ def _run(args: argparse.Namespace) -> int:
         f"{len(s.executed)} tasks run, {len(s.reused)} reused, {s.wall_s / 60:.1f} min "
         f"({s.backend}); {outcome.results_md}, {outcome.results_json}"
     )
+    for w in outcome.warnings:
+        print(w, file=sys.stderr)
     missing = [r.name for r in outcome.table if r.stats[METRICS[0]].mean is None]
     if missing:
         print(f"WARNING: no translational error for {', '.join(missing)}", file=sys.stderr)
