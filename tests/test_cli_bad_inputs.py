@@ -122,6 +122,14 @@ BAD = {
         ["export", "{gt}", "--format", "tum", "--out", "{missing}/deeper/e4"],
         ["export", "{gt}", "--format", "kitti", "--out", "{file}"],
     ],
+    "benchmark": [
+        ["benchmark", "--out", "{root}/b1", "--seeds", "0"],
+        ["benchmark", "--out", "{root}/b2", "--workers", "none"],
+        ["benchmark", "--out", "{root}/b3", "--train-minutes", "-1"],
+        ["benchmark", "--out", "{root}/b4", "--logs-train", "{log}"],
+        ["benchmark", "--out", "{root}/b5", "--logs-test", "{missing}", "--no-learned"],
+        ["benchmark", "--out", "{file}", "--logs-test", "{log}", "--no-learned"],
+    ],
     "demo": [
         ["demo", "--log", "{missing}", "--out", "{root}/d1"],
         ["demo", "--log", "{log}", "--out", "{file}"],

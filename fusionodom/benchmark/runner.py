@@ -18,7 +18,7 @@ from fusionodom.benchmark.graph import TaskGraph
 from fusionodom.benchmark.plan import BenchmarkPlan, plan_benchmark
 from fusionodom.benchmark.report import write_results
 from fusionodom.benchmark.store import TaskStore, write_json_atomic
-from fusionodom.errors import OutputExistsError
+from fusionodom.errors import ConfigError, OutputExistsError
 
 __all__ = ["BenchmarkOutcome", "run_benchmark", "RUN_RECORD"]
 
@@ -87,6 +87,8 @@ def run_benchmark(
         OutputExistsError: ``out`` holds an earlier run and ``resume`` is false.
     """
     out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise ConfigError(f"--out {out} is a file; give a directory for the benchmark")
     record = out / RUN_RECORD
     if record.exists() and not resume:
         raise OutputExistsError(
