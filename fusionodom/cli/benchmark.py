@@ -52,20 +52,22 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--no-learned", action="store_true",
                    help="score the training-free rows only (raw, doppler, their fusions)")
     p.add_argument("--logs-train", nargs="+", default=(), metavar="DIR",
-                   help="your own training logs instead of simulated ones (with gt/)")
+                   help="your own training logs instead of simulated ones (with gt/); "
+                   "default: none, simulated")
     p.add_argument("--logs-val", nargs="+", default=(), metavar="DIR",
-                   help="your own validation logs (other drives than the test logs)")
+                   help="your own validation logs (other drives than the test logs); default: none")
     p.add_argument("--logs-test", nargs="+", default=(), metavar="DIR",
-                   help="your own test logs (never trained or tuned on)")
+                   help="your own test logs (never trained or tuned on); default: none, simulated")
     s = p.add_argument_group("simulated splits (per seed; default: the profile's)")
     s.add_argument("--train-log-minutes", type=float, default=None, metavar="MIN",
-                   help="minutes of training logs (cpu 4, paper 10)")
+                   help="minutes of training logs (default: cpu 4, paper 10)")
     s.add_argument("--val-log-minutes", type=float, default=None, metavar="MIN",
-                   help="minutes of validation logs (cpu 1, paper 2)")
+                   help="minutes of validation logs (default: cpu 1, paper 2)")
     s.add_argument("--test-log-minutes", type=float, default=None, metavar="MIN",
-                   help="minutes of test logs (cpu 2, paper 3)")
+                   help="minutes of test logs (default: cpu 2, paper 3)")
     s.add_argument("--log-seconds", type=float, default=None, metavar="S",
-                   help="length of every simulated log (cpu 60/30/40 s for train/val/test)")
+                   help="length of every simulated log (default: cpu 60/30/40 s for "
+                   "train/val/test, paper 75/75/90 s)")
     p.add_argument("--dry-run", action="store_true",
                    help="print the tasks (and which are done in DIR already), run nothing")
     add_sensor_arguments(p)
