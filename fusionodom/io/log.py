@@ -60,6 +60,11 @@ INCOMPLETE_MARKER = ".fusionodom-incomplete"
 SHAPE_VOTERS = 5
 #: How many leading scans are searched for a zig-zag to check a declared parity.
 PARITY_PROBES = 5
+#: t-statistic of the zig-zag's cosine term above which a probe decides a declared parity.
+#: Lower than detection's 8: the modulation is declared, only its sign is asked, and a
+#: t of 3.5 gets the sign wrong with probability ~2e-4. Interference streaks and dense
+#: clutter (real scans, and simulated ones with artefacts) hold t near 4–7 on small scans.
+PARITY_MIN_T = 3.5
 
 
 def is_log_dir(path: str | Path) -> bool:
@@ -421,7 +426,7 @@ class RadarLog:
             if conf == "byte10":
                 up = np.flatnonzero(rows.flags == 255)
                 declared = "none" if up.size == 0 else ("even_up" if up[0] % 2 == 0 else "odd_up")
-            det = detect_chirp(scan)
+            det = detect_chirp(scan, min_t_stat=PARITY_MIN_T)
             # The first scan with a significant zig-zag decides (detection costs ~1 s on a
             # full-size scan, so a moving log is checked on one or two scans).
             if det.convention != "none":
