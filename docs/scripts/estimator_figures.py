@@ -71,7 +71,7 @@ def correlative_figure(out: Path) -> Path:
         fig.colorbar(im, ax=ax, fraction=0.046)
         ax = axes[row, 2]
         cx = g.scores.max(axis=1)
-        p = np.exp((cx - cx.max()) / est.config.temperature)
+        p = np.exp((cx - cx.max()) / est.config.matcher.temperature)
         ax.plot(g.support_x, cx, label="C_x = max over t_y of C_xy")
         ax.plot(g.support_x, p / p.max(), label="softmax(C_x / τ), scaled")
         ax.axvline(move[0], color="r", ls="--", lw=1, label="true t_x")

@@ -31,8 +31,10 @@ first image channel.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -42,14 +44,17 @@ from scipy.ndimage import uniform_filter1d
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError, EstimatorError
+from fusionodom.errors import ConfigError
 from fusionodom.estimators.correlation import (
+    MaskedMatcher,
     MatcherSettings,
     ScanFeatures,
     SubpixelSettings,
+    apply_mask,
     match_features,
     scan_features,
 )
+from fusionodom.estimators.learned import mask_from_checkpoint, resolve_device
 from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.radar.cartesian import CartesianGeometry, polar_rows_to_cartesian
@@ -72,6 +77,14 @@ CORRELATIVE_MODES = ("no-doppler-400", "no-doppler-200", "full-scan", "2-channel
 MaskHook = Callable[[torch.Tensor], torch.Tensor]
 
 
+#: Fields of :class:`MatcherSettings` also accepted flat (``max_translation_m=4``).
+_MATCHER_FIELDS = tuple(
+    f.name
+    for f in dataclasses.fields(MatcherSettings)
+    if f.name not in ("resolution_m", "subpixel")
+)
+
+
 @dataclass(frozen=True, kw_only=True)
 class CorrelativeConfig:
     """Configuration of the ``correlative`` estimator.
@@ -87,17 +100,11 @@ class CorrelativeConfig:
         antialias_range: average range bins over one Cartesian pixel before the
             polar → Cartesian conversion (a 4 cm bin is much finer than a pixel; without
             it, point returns alias onto the pixel grid).
-        max_translation_m: half-width of the translation search and of ``C_xy`` (m).
-        n_angles: rotation grid size over 180°.
-        min_radius_frac, max_radius_frac: spectral band for the rotation (fractions of
-            Nyquist).
-        taper_inner_frac: where the radial taper starts (fraction of the half-width).
-        spectrum_blur_px: Gaussian smoothing of the power spectrum (frequency pixels).
-        spectrum_padding: FFT zero-padding factor (1 or 2).
-        resolve_180: test θ and θ + π; ``flip_margin``: how much better θ + π must be.
-        temperature: τ of ``softmax(C_xy / τ)`` (translation covariance, correlation units).
-        rotation_temperature: τ_θ of ``softmax(c / τ_θ)`` (θ variance).
-        device: torch device (``"cpu"``, ``"cuda"``, ...).
+        matcher: the Fourier matcher's settings (search window, rotation grid, spectral
+            band, temperatures; see :class:`MatcherSettings`). Its ``resolution_m`` is
+            the image geometry's and is filled in here; leave it unset. Its fields are
+            also accepted flat as estimator options (``max_translation_m=4``).
+        device: torch device (``"cpu"``, ``"cuda"``, ``"auto"``).
         cache_size: number of scans whose image and spectrum are kept.
         subpixel: sub-pixel peak location (``SubpixelSettings(upsample=1)``: the
             quadratic fit on the integer grid).
@@ -112,17 +119,7 @@ class CorrelativeConfig:
     max_range_m: float = 64.0
     cart_resolution_m: float | None = None
     antialias_range: bool = True
-    max_translation_m: float = 8.0
-    n_angles: int = 720
-    min_radius_frac: float = 0.04
-    max_radius_frac: float = 0.85
-    taper_inner_frac: float = 0.7
-    spectrum_blur_px: float = 0.7
-    spectrum_padding: int = 1
-    resolve_180: bool = True
-    flip_margin: float = 0.02
-    temperature: float = 0.02
-    rotation_temperature: float = 0.002
+    matcher: MatcherSettings = dataclasses.field(default_factory=MatcherSettings)
     device: str = "cpu"
     cache_size: int = 4
     subpixel: SubpixelSettings = SubpixelSettings()
@@ -153,11 +150,21 @@ class CorrelativeConfig:
             raise ConfigError(f"max_range_m must be positive, got {self.max_range_m}")
         if self.cart_resolution_m is not None and not self.cart_resolution_m > 0:
             raise ConfigError(f"cart_resolution_m must be positive, got {self.cart_resolution_m}")
-        try:
-            torch.device(self.device)
-        except (RuntimeError, TypeError) as exc:
-            raise ConfigError(f"device {self.device!r} is not a torch device: {exc}") from exc
-        self.matcher_settings()  # validates the matcher fields and the window size
+        m = self.matcher
+        if isinstance(m, Mapping):  # a nested JSON object: {"matcher": {"n_angles": 360}}
+            m = MatcherSettings(**m)
+        if not isinstance(m, MatcherSettings):
+            raise ConfigError(f"matcher must be a MatcherSettings, got {type(m).__name__}")
+        if m.resolution_m is not None and abs(m.resolution_m - self.resolution_m) > 1e-12:
+            raise ConfigError(
+                f"matcher.resolution_m = {m.resolution_m} disagrees with the image geometry "
+                f"({self.resolution_m} m/px); set cart_resolution_m instead"
+            )
+        # subpixel stays a top-level option (as before the nesting) and is the matcher's.
+        m = dataclasses.replace(m, resolution_m=self.resolution_m, subpixel=self.subpixel)
+        m.max_shift_px(self.cart_pixels)  # validates the window against the image size
+        object.__setattr__(self, "matcher", m)
+        resolve_device(self.device)
 
     @property
     def resolution_m(self) -> float:
@@ -172,24 +179,57 @@ class CorrelativeConfig:
         return CartesianGeometry(size=self.cart_pixels, resolution=self.resolution_m)
 
     def matcher_settings(self) -> MatcherSettings:
-        """The matcher's settings derived from this config."""
-        s = MatcherSettings(
-            resolution_m=self.resolution_m,
-            max_translation_m=self.max_translation_m,
-            n_angles=self.n_angles,
-            min_radius_frac=self.min_radius_frac,
-            max_radius_frac=self.max_radius_frac,
-            taper_inner_frac=self.taper_inner_frac,
-            spectrum_blur_px=self.spectrum_blur_px,
-            spectrum_padding=self.spectrum_padding,
-            resolve_180=self.resolve_180,
-            flip_margin=self.flip_margin,
-            temperature=self.temperature,
-            rotation_temperature=self.rotation_temperature,
-            subpixel=self.subpixel,
+        """The matcher's settings (``matcher`` with the resolution of the images)."""
+        return self.matcher
+
+
+def nest_matcher_options(options: Mapping[str, Any]) -> dict[str, Any]:
+    """Flat matcher options (``max_translation_m=4``) moved into ``matcher={...}``."""
+    out = {k: v for k, v in options.items() if k not in _MATCHER_FIELDS}
+    flat = {k: v for k, v in options.items() if k in _MATCHER_FIELDS}
+    if flat:
+        nested = options.get("matcher", {})
+        if isinstance(nested, MatcherSettings):
+            nested = {f: getattr(nested, f) for f in _MATCHER_FIELDS}
+        out["matcher"] = {**dict(nested), **flat}
+    return out
+
+
+def _adopt_mask_geometry(
+    config: CorrelativeConfig | None,
+    overrides: dict[str, Any],
+    image: Mapping[str, Any],
+    source: str,
+) -> dict[str, Any]:
+    """Options with the mask checkpoint's image settings, refusing contradictions."""
+    wanted = {
+        "mode": image["mode"],
+        "cart_pixels": int(image["cart_pixels"]),
+        "cart_resolution_m": float(image["resolution_m"]),
+        "antialias_range": bool(image["antialias_range"]),
+    }
+    given = dict(overrides)
+    clash = []
+    for key, value in wanted.items():
+        if key in given and given[key] != value:
+            clash.append(f"{key}={given[key]!r} (checkpoint: {value!r})")
+    if "max_range_m" in given and "cart_resolution_m" not in given:
+        res = 2.0 * float(given["max_range_m"]) / wanted["cart_pixels"]
+        if abs(res - wanted["cart_resolution_m"]) > 1e-9:
+            clash.append(f"max_range_m={given['max_range_m']!r} (checkpoint resolution "
+                         f"{wanted['cart_resolution_m']} m/px)")
+    if config is not None:  # fields the given config sets away from the defaults
+        default = CorrelativeConfig()
+        for key, value in wanted.items():
+            have = getattr(config, key)
+            if key not in given and have != getattr(default, key) and have != value:
+                clash.append(f"config.{key}={have!r} (checkpoint: {value!r})")
+    if clash:
+        raise ConfigError(
+            f"the mask {source} was trained on other images: {', '.join(clash)}; drop these "
+            "options (the checkpoint sets them) or train a mask for them"
         )
-        s.max_shift_px(self.cart_pixels)
-        return s
+    return {**given, **wanted}
 
 
 def _rows_for_mode(scan: RadarScan, mode: str) -> list[NDArray[np.intp]]:
@@ -250,8 +290,13 @@ class CorrelativeEstimator:
 
     Args:
         config: a :class:`CorrelativeConfig`; keyword ``overrides`` replace its fields
-            (``CorrelativeEstimator(cart_pixels=128, mode="no-doppler-200")``).
-        mask: optional mask hook (see the module docstring); ``None`` matches raw scans.
+            (``CorrelativeEstimator(cart_pixels=128, mode="no-doppler-200")``); the
+            matcher's fields may be given flat (``max_translation_m=4``) or nested
+            (``matcher={"max_translation_m": 4}``).
+        mask: optional mask: a hook (see the module docstring), or the path of a
+            checkpoint from ``fusionodom train mask``. A checkpoint brings the input
+            ``mode`` and image geometry it was trained on; options that contradict
+            them are refused. ``None`` matches raw scans.
     """
 
     name = "correlative"
@@ -260,52 +305,47 @@ class CorrelativeEstimator:
         self,
         *,
         config: CorrelativeConfig | None = None,
-        mask: MaskHook | None = None,
+        mask: MaskHook | str | Path | None = None,
         **overrides: Any,
     ) -> None:
+        overrides = nest_matcher_options(overrides)
+        self.mask_source: str | None = None
+        if isinstance(mask, (str, Path)):
+            self.mask_source = str(mask)
+            mask, image = mask_from_checkpoint(mask)
+            overrides = _adopt_mask_geometry(config, overrides, image, self.mask_source)
         self.config = resolve_config(CorrelativeConfig, config, overrides, "correlative estimator")
         if mask is not None and not callable(mask):
-            raise ConfigError("mask must be a callable or nn.Module mapping an image to a mask")
+            raise ConfigError(
+                "mask must be a checkpoint path, or a callable or nn.Module mapping an image "
+                "to a mask"
+            )
+        self.device = resolve_device(self.config.device)
+        if isinstance(mask, torch.nn.Module):
+            mask = mask.to(self.device).eval()
         self.mask = mask
         self.settings = self.config.matcher_settings()
-        self.device = torch.device(self.config.device)
+        self.matcher = MaskedMatcher(self.settings, mask)
         self._cache: ScanCache[ScanFeatures | str] = ScanCache(self.config.cache_size)
         self._motion = MotionSource(self.config.deskew)
         #: current scan → previous scan whose pair refined its cached features
         self._refined: dict[int, int] = {}
 
     # ------------------------------------------------------------------ per scan
-    def _masked_image(self, scan: RadarScan) -> torch.Tensor:
-        twist = self._motion.twist(scan)
-        img = torch.from_numpy(scan_image(scan, self.config, twist)).to(self.device)[None]
-        if self.mask is None:
-            return img[:, 0]
-        m = self.mask(img)
-        if not isinstance(m, torch.Tensor):
-            raise EstimatorError(
-                f"the mask hook returned {type(m).__name__}, expected a torch.Tensor"
-            )
-        if m.ndim == 3:
-            m = m[:, None]
-        if m.ndim != 4 or m.shape[0] != 1 or m.shape[-2:] != img.shape[-2:]:
-            raise EstimatorError(
-                f"the mask hook must return a mask of the image size {tuple(img.shape)}, "
-                f"got {tuple(m.shape)}"
-            )
-        lo, hi = float(m.min()), float(m.max())
-        if lo < 0.0 or hi > 1.0 or not np.isfinite(lo + hi):
-            raise EstimatorError(f"the mask hook must return values in [0, 1], got [{lo}, {hi}]")
-        return img[:, 0] * m[:, 0].to(img.dtype)
-
     def _features(self, scan: RadarScan) -> ScanFeatures | str:
         """Features of ``scan``, or the reason it cannot be matched."""
         if self.config.mode == "2-channel-doppler" and not scan.has_doppler:
             return f"scan {scan.timestamp} has no up/down modulation (2-channel-doppler mode)"
-        img = self._masked_image(scan)
-        if not float(img.abs().max()) > 0:
+        twist = self._motion.twist(scan)
+        img = torch.from_numpy(scan_image(scan, self.config, twist)).to(self.device)[None]
+        # The network runs in inference mode; the matcher in no_grad only: its lazily
+        # built tables are cached module-wide and must stay usable by autograd later.
+        with torch.inference_mode():
+            masked = apply_mask(img, self.mask, check_range=True)
+        if not float(masked.abs().max()) > 0:
             return f"scan {scan.timestamp} is empty after masking"
         with torch.no_grad():
-            return scan_features(img, self.settings)
+            return scan_features(masked, self.settings)
 
     # ------------------------------------------------------------------ public
     def estimate(self, previous: RadarScan | None, current: RadarScan) -> Estimate:
@@ -359,9 +399,9 @@ class CorrelativeEstimator:
         order = np.argsort(th)
         grids = {
             "txy": ScoreGrid2D(support, support, vol),
-            "tx": ScoreGrid1D(support, vol.max(axis=1) / cfg.temperature),
-            "ty": ScoreGrid1D(support, vol.max(axis=0) / cfg.temperature),
-            "theta": ScoreGrid1D(th[order], scores[order] / cfg.rotation_temperature),
+            "tx": ScoreGrid1D(support, vol.max(axis=1) / cfg.matcher.temperature),
+            "ty": ScoreGrid1D(support, vol.max(axis=0) / cfg.matcher.temperature),
+            "theta": ScoreGrid1D(th[order], scores[order] / cfg.matcher.rotation_temperature),
         }
         bp = res.branch_peaks[0].double().cpu().numpy()
         info = {

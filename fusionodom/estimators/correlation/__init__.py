@@ -7,6 +7,7 @@ from fusionodom.estimators.correlation.fourier_rotation import (
     polar_log_spectrum,
     rotation_scores,
 )
+from fusionodom.estimators.correlation.masked import MaskedMatcher, apply_mask
 from fusionodom.estimators.correlation.matcher import (
     MatcherSettings,
     MatchResult,
@@ -25,6 +26,7 @@ from fusionodom.estimators.correlation.warp import rotate_images
 from fusionodom.estimators.correlation.window import prepare_images, radial_taper
 
 __all__ = [
+    "MaskedMatcher",
     "MatchResult",
     "MatcherSettings",
     "PolarSpectrumSpec",
@@ -32,6 +34,7 @@ __all__ = [
     "ScanFeatures",
     "SubpixelSettings",
     "TranslationResult",
+    "apply_mask",
     "estimate_rotation",
     "estimate_translation",
     "match_features",

@@ -10,7 +10,9 @@ scans' frames and the score surfaces behind it:
 3. translation: rotate the current scan by θ and by θ + π (:mod:`.warp`), correlate
    each with the previous scan by FFT (:mod:`.translation`) and keep the branch with the
    higher correlation peak (this resolves the 180° ambiguity);
-4. sub-pixel refinement of both peaks (:mod:`.peaks`).
+4. sub-pixel refinement of both peaks (:mod:`.peaks`), and a soft-argmax of both score
+   surfaces (``MatchResult.soft_pose``), the pose used to train a mask through the
+   matcher as in Masking by Moving: its gradient reaches every pixel of the images.
 
 Everything is a torch operation on the inputs, so gradients flow from the pose back to
 the images (and to a mask multiplied into them); only the integer arg-max choices are
@@ -56,7 +58,9 @@ class MatcherSettings:
     """Settings of the Fourier matcher (units in the names).
 
     Attributes:
-        resolution_m: metres per Cartesian pixel.
+        resolution_m: metres per Cartesian pixel; ``None`` in a config whose owner
+            derives it from its image geometry (``CorrelativeConfig`` does), and it must
+            be set before matching.
         max_translation_m: half-width of the translation search window and of ``C_xy``.
         n_angles: rotation grid size over 180° (step ``π / n_angles``).
         min_radius_frac, max_radius_frac: band of spatial frequencies used for the
@@ -73,15 +77,15 @@ class MatcherSettings:
         flip_margin: θ + π (a turn of more than 90° between scans) is chosen only when
             its ``C_xy`` peak beats the other branch's by this much (correlation
             units): a scene symmetric under 180° (a straight tunnel) keeps the small turn.
-        temperature: τ of ``softmax(C_xy / τ)`` for the translation covariance
-            (correlation units).
+        temperature: τ of ``softmax(C_xy / τ)`` for the translation covariance and the
+            soft-argmax translation (correlation units).
         rotation_temperature: τ of ``softmax(c / τ)`` over the rotation scores for the
-            θ variance (correlation units).
+            θ variance and the soft-argmax θ (correlation units).
         subpixel: sub-pixel peak location (:mod:`.subpixel`, DFT upsampling of the
             local cross-power spectrum; ``upsample=1``: quadratic fit on the grid).
     """
 
-    resolution_m: float
+    resolution_m: float | None = None
     max_translation_m: float = 8.0
     n_angles: int = 720
     min_radius_frac: float = 0.04
@@ -96,7 +100,7 @@ class MatcherSettings:
     subpixel: SubpixelSettings = SubpixelSettings()
 
     def __post_init__(self) -> None:
-        if not self.resolution_m > 0:
+        if self.resolution_m is not None and not self.resolution_m > 0:
             raise ConfigError(f"resolution_m must be positive, got {self.resolution_m}")
         if not self.max_translation_m > 0:
             raise ConfigError(f"max_translation_m must be positive, got {self.max_translation_m}")
@@ -118,9 +122,19 @@ class MatcherSettings:
         if not (self.temperature > 0 and self.rotation_temperature > 0):
             raise ConfigError("temperature and rotation_temperature must be positive")
 
+    @property
+    def resolution(self) -> float:
+        """``resolution_m``, which must be set (m/pixel)."""
+        if self.resolution_m is None:
+            raise ConfigError(
+                "MatcherSettings.resolution_m is not set; give the Cartesian resolution "
+                "(m/pixel) of the images being matched"
+            )
+        return float(self.resolution_m)
+
     def max_shift_px(self, size: int) -> int:
         """Half-width ``K`` of the translation window in pixels for ``size``-pixel images."""
-        k = int(round(self.max_translation_m / self.resolution_m))
+        k = int(round(self.max_translation_m / self.resolution))
         if not 1 <= k < size // 2:
             raise ConfigError(
                 f"max_translation_m = {self.max_translation_m} m is {k} pixels at "
@@ -170,6 +184,9 @@ class MatchResult:
 
     Attributes:
         pose: ``(B, 3)`` refined ``(t_x, t_y, θ)``.
+        soft_pose: ``(B, 3)`` soft-argmax ``(t_x, t_y, θ)``: the translation is
+            ``soft_translation``, θ the expectation of ``softmax(c / τ_θ)`` on the circle
+            about its arg-max (on the chosen 180° branch). Differentiable in every score.
         soft_translation: ``(B, 2)`` expectation of ``softmax(C_xy / τ)`` (m), a smooth
             alternative to the refined peak for training.
         translation_cov: ``(B, 2, 2)`` (m²) from the spread of ``softmax(C_xy / τ)``.
@@ -187,6 +204,7 @@ class MatchResult:
     """
 
     pose: Tensor
+    soft_pose: Tensor
     soft_translation: Tensor
     translation_cov: Tensor
     theta_var: Tensor
@@ -224,8 +242,13 @@ def scan_features(images: Tensor, settings: MatcherSettings) -> ScanFeatures:
     return ScanFeatures(prepared=a, spectrum=spec, norm=norm, polar=polar)
 
 
-def _spread_1d(scores: Tensor, step: float, temperature: float) -> Tensor:
-    """Variance (rad²) of ``softmax(scores / τ)`` on a circle, about its peak, + step²/12."""
+def _spread_1d(scores: Tensor, step: float, temperature: float) -> tuple[Tensor, Tensor]:
+    """Mean and variance of ``softmax(scores / τ)`` on a circle.
+
+    Returns:
+        ``(mean, var)``: the ``(B,)`` expectation (rad, in ``[0, n·step)``) measured as a
+        signed offset from the arg-max, and its variance (rad²) + step²/12.
+    """
     n = scores.shape[-1]
     p = torch.softmax(scores / temperature, dim=-1)
     k = scores.argmax(-1)
@@ -234,7 +257,8 @@ def _spread_1d(scores: Tensor, step: float, temperature: float) -> Tensor:
     d = torch.remainder(j[None, :] - k[:, None] + n // 2, n) - n // 2
     d = d.to(scores.dtype) * step
     m = (p * d).sum(-1)
-    return (p * (d - m[:, None]) ** 2).sum(-1) + step * step / 12.0
+    var = (p * (d - m[:, None]) ** 2).sum(-1) + step * step / 12.0
+    return k.to(scores.dtype) * step + m, var
 
 
 def _refine_rotation(
@@ -257,7 +281,7 @@ def _refine_translation(
     flat = volume.reshape(volume.shape[0], -1).argmax(-1)
     i, j = flat // w - k, flat % w - k  # t_x, t_y in pixels (ascending volume axes)
     rc = refine_translation_peak(cross, fs, torch.stack([-i, j], -1), settings.subpixel)
-    return torch.stack([-rc[:, 0], rc[:, 1]], -1) * settings.resolution_m
+    return torch.stack([-rc[:, 0], rc[:, 1]], -1) * settings.resolution
 
 
 def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSettings) -> MatchResult:
@@ -294,14 +318,21 @@ def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSetti
     bi = torch.arange(b, device=vol.device)
     volume = vol[choice, bi]
     theta = theta_all.reshape(nb, b)[choice, bi]
-    tr = estimate_translation(volume, settings.resolution_m, settings.temperature)
+    tr = estimate_translation(volume, settings.resolution, settings.temperature)
     if settings.subpixel.enabled:
         cross = prev.spectrum * torch.conj(spec_rot.reshape(nb, b, *spec_rot.shape[1:])[choice, bi])
         tr = replace(tr, t=_refine_translation(cross, volume, fs, k, settings))
-    theta_var = _spread_1d(rot.scores, rot.step, settings.rotation_temperature)
+    soft_s, theta_var = _spread_1d(rot.scores, rot.step, settings.rotation_temperature)
+    # Soft θ = chosen θ (a constant here) + the circular offset of the expectation from
+    # it, so that the 180° branch and the wrap at ±90° are those of the hard θ.
+    half = torch.pi / 2.0
+    offset = torch.remainder(soft_s - rot.theta.detach() + half, torch.pi) - half
+    soft_theta = theta.detach() + offset
     pose = torch.cat([tr.t, theta[:, None]], -1)
+    soft_pose = torch.cat([tr.soft_t, soft_theta[:, None]], -1)
     return MatchResult(
         pose=pose,
+        soft_pose=soft_pose,
         soft_translation=tr.soft_t,
         translation_cov=tr.cov,
         theta_var=theta_var,

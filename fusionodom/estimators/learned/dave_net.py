@@ -1,0 +1,111 @@
+"""DAVE-NN: motion from one Doppler scan by classification over bins, then soft-argmax.
+
+After the paper (Sec. IV-B, after Ruiz et al. 2018): a timm backbone's pooled features
+→ linear layers ``[512, 1024, 512, 256, 128]`` with ReLU → three heads (one per
+``t_x``, ``t_y``, ``θ``), each ``Linear(128, 256) → ReLU → Linear(256, 127)``, whose
+outputs are logits over 127 bins on the supports t_x ∈ [−1, 5] m, t_y ∈ [−1, 1] m,
+θ ∈ [−0.5, 0.5] rad. The estimate of each component is the softmax-weighted mean of
+the bin centres, trained with L1 on that mean (no classification loss).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+from torch import Tensor, nn
+
+from fusionodom.errors import ConfigError
+from fusionodom.estimators.learned.backbone import NORMS, pooled_backbone
+
+__all__ = ["DaveNetConfig", "DaveNet", "AXES"]
+
+#: The three heads, in output order.
+AXES = ("tx", "ty", "theta")
+
+
+@dataclass(frozen=True, kw_only=True)
+class DaveNetConfig:
+    """Architecture of DAVE-NN.
+
+    Attributes:
+        backbone: timm model name (``efficientnet_b0`` in the paper).
+        in_chans: input channels (2 for the Cartesian/polar forms, 1 for ``ncc``).
+        hidden: sizes of the shared linear layers.
+        head_hidden: hidden size of each head.
+        bins: bins per head.
+        tx_support_m, ty_support_m, theta_support_rad: ``(low, high)`` bin-centre range.
+        norm: ``batch`` or ``group`` normalisation in the backbone.
+    """
+
+    backbone: str = "efficientnet_b0"
+    in_chans: int = 2
+    hidden: tuple[int, ...] = (512, 1024, 512, 256, 128)
+    head_hidden: int = 256
+    bins: int = 127
+    tx_support_m: tuple[float, float] = (-1.0, 5.0)
+    ty_support_m: tuple[float, float] = (-1.0, 1.0)
+    theta_support_rad: tuple[float, float] = (-0.5, 0.5)
+    norm: str = "batch"
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
+        for name in ("tx_support_m", "ty_support_m", "theta_support_rad"):
+            lo, hi = (float(v) for v in getattr(self, name))
+            if not hi > lo:
+                raise ConfigError(f"{name} must be (low, high) with high > low, got {(lo, hi)}")
+            object.__setattr__(self, name, (lo, hi))
+        if not self.hidden or min(self.hidden) < 1:
+            raise ConfigError(f"hidden must be positive layer sizes, got {self.hidden}")
+        if not (isinstance(self.bins, int) and self.bins >= 2):
+            raise ConfigError(f"bins must be an integer >= 2, got {self.bins!r}")
+        if self.norm not in NORMS:
+            raise ConfigError(f"norm must be one of {NORMS}, got {self.norm!r}")
+
+    def supports(self) -> Tensor:
+        """``(3, bins)`` bin centres of t_x (m), t_y (m), θ (rad)."""
+        return torch.stack(
+            [
+                torch.linspace(*self.tx_support_m, self.bins),
+                torch.linspace(*self.ty_support_m, self.bins),
+                torch.linspace(*self.theta_support_rad, self.bins),
+            ]
+        )
+
+
+class DaveNet(nn.Module):
+    """``(B, in_chans, H, W)`` → ``(B, 3, bins)`` logits over ``(t_x, t_y, θ)``."""
+
+    def __init__(self, config: DaveNetConfig) -> None:
+        super().__init__()
+        self.config = config
+        self.backbone, feat = pooled_backbone(config.backbone, config.in_chans, config.norm)
+        layers: list[nn.Module] = []
+        width = feat
+        for h in config.hidden:
+            layers += [nn.Linear(width, h), nn.ReLU(inplace=True)]
+            width = h
+        self.trunk = nn.Sequential(*layers)
+        self.heads = nn.ModuleList(
+            nn.Sequential(
+                nn.Linear(width, config.head_hidden),
+                nn.ReLU(inplace=True),
+                nn.Linear(config.head_hidden, config.bins),
+            )
+            for _ in AXES
+        )
+        self.register_buffer("support", config.supports(), persistent=False)
+
+    def forward(self, x: Tensor) -> Tensor:
+        """The ``(B, 3, bins)`` logits."""
+        if x.ndim != 4 or x.shape[1] != self.config.in_chans:
+            raise ConfigError(
+                f"DAVE-NN takes (B, {self.config.in_chans}, H, W) inputs, got {tuple(x.shape)}"
+            )
+        z = self.trunk(self.backbone(x))
+        return torch.stack([head(z) for head in self.heads], 1)
+
+    def expectation(self, logits: Tensor) -> Tensor:
+        """``(B, 3)`` softmax-weighted mean of the bin centres (the regression output)."""
+        p = torch.softmax(logits.float(), dim=-1)
+        return (p * self.support).sum(-1)
