@@ -54,6 +54,7 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
         "simulate train/val/test logs from disjoint seeds and route mixes",
     ),
     Subcommand("run", "fusionodom.cli.run", "estimate odometry for one radar log"),
+    Subcommand("train", "fusionodom.cli.train", "train DAVE-NN or the masking network G"),
     Subcommand(
         "evaluate",
         "fusionodom.cli.evaluate",

@@ -23,9 +23,11 @@ from fusionodom.cli.options import (
     positive_int,
 )
 from fusionodom.cli.outputs import AtomicOutputDir
+from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
 from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES
 from fusionodom.pipeline import Pipeline, PipelineConfig
+from fusionodom.pipeline.config import with_checkpoints
 from fusionodom.pipeline.health import assess
 from fusionodom.registry import list_estimators, list_fusers
 from fusionodom.viz.report import OUTPUT_FILES, write_report
@@ -74,6 +76,14 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="JSON pipeline config (keys: estimators, fuser, estimator_options, "
         "fuser_options, prior, dataset); --estimators/--fuser/--dataset override it "
         "(default: none, i.e. correlative,doppler fused by softmax)",
+    )
+    p.add_argument(
+        "--checkpoint",
+        action="append",
+        default=[],
+        metavar="NAME=PATH",
+        help="trained weights for an estimator, repeatable: dave=PATH (DAVE-NN) and "
+        "correlative=PATH (its mask G); from `fusionodom train` (default: none)",
     )
     p.add_argument(
         "--max-scans",
@@ -125,7 +135,22 @@ def build_config(args: argparse.Namespace) -> PipelineConfig:
         if over.get("fuser", d["fuser"]) != d["fuser"]:
             d["fuser_options"] = {}  # options of the config file's fuser do not apply
         cfg = PipelineConfig.from_dict({**d, **over})
+    if getattr(args, "checkpoint", None):
+        cfg = with_checkpoints(cfg, _checkpoint_args(args.checkpoint))
     return cfg
+
+
+def _checkpoint_args(items: list[str]) -> dict[str, str]:
+    """``["dave=a.pt", ...]`` as ``{"dave": "a.pt"}``; malformed or repeated names refused."""
+    out: dict[str, str] = {}
+    for item in items:
+        name, sep, path = item.partition("=")
+        if not sep or not name.strip() or not path.strip():
+            raise ConfigError(f"--checkpoint expects NAME=PATH (e.g. dave=dave.pt), got {item!r}")
+        if name.strip() in out:
+            raise ConfigError(f"--checkpoint given twice for {name.strip()!r}")
+        out[name.strip()] = path.strip()
+    return out
 
 
 def _run(args: argparse.Namespace) -> int:

@@ -1,7 +1,9 @@
 """Motion estimators: the contract and the built-in implementations.
 
-Importing this package registers ``correlative`` (Fourier correlative scan matching)
-and ``doppler`` (training-free Doppler velocity) as lazy registry entries: their
+Importing this package registers ``correlative`` (Fourier correlative scan matching,
+optionally with a learned mask), ``doppler`` (training-free Doppler velocity) and
+``dave`` (DAVE-NN, learned motion from one Doppler scan; needs a checkpoint) as lazy
+registry entries: their
 modules (and torch) are imported when an estimator is first created or one of the
 names below is first accessed.
 """
@@ -12,6 +14,7 @@ from fusionodom.registry import ESTIMATORS, lazy_attributes
 BUILTIN_ESTIMATORS = {
     "correlative": "fusionodom.estimators.correlative:CorrelativeEstimator",
     "doppler": "fusionodom.estimators.doppler:DopplerEstimator",
+    "dave": "fusionodom.estimators.dave:DaveEstimator",
 }
 ESTIMATORS.register_lazy_table(BUILTIN_ESTIMATORS)
 
@@ -19,6 +22,8 @@ _LAZY = {
     "Estimator": ".base",
     "CorrelativeConfig": ".correlative",
     "CorrelativeEstimator": ".correlative",
+    "DaveConfig": ".dave",
+    "DaveEstimator": ".dave",
     "DopplerConfig": ".doppler",
     "DopplerEstimator": ".doppler",
 }
@@ -28,6 +33,8 @@ __all__ = [
     "BUILTIN_ESTIMATORS",
     "CorrelativeConfig",
     "CorrelativeEstimator",
+    "DaveConfig",
+    "DaveEstimator",
     "DopplerConfig",
     "DopplerEstimator",
     "Estimator",

@@ -300,6 +300,7 @@ class CorrelativeEstimator:
     """
 
     name = "correlative"
+    checkpoint_option = "mask"
 
     def __init__(
         self,

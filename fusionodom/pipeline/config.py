@@ -12,7 +12,7 @@ from typing import Any
 from fusionodom.errors import ConfigError
 from fusionodom.io.datasets import preset_names
 
-__all__ = ["PipelineConfig", "PRIORS"]
+__all__ = ["PipelineConfig", "PRIORS", "with_checkpoints"]
 
 #: How a step with no usable estimate (or an unobserved component) is filled in.
 PRIORS = ("constant-velocity", "zero")
@@ -125,6 +125,32 @@ class PipelineConfig:
             "prior": self.prior,
             "dataset": self.dataset,
         }
+
+
+def with_checkpoints(config: PipelineConfig, checkpoints: Mapping[str, str]) -> PipelineConfig:
+    """``config`` with trained weights given to its estimators, ``{name: path}``.
+
+    Each estimator class names the option its checkpoint goes to
+    (``checkpoint_option``: ``checkpoint`` for ``dave``, ``mask`` for ``correlative``).
+
+    Raises:
+        ConfigError: a name that is not one of the pipeline's estimators, or an
+            estimator that takes no checkpoint.
+    """
+    from fusionodom.registry import ESTIMATORS
+
+    opts = {k: dict(v) for k, v in config.estimator_options.items()}
+    for name, path in checkpoints.items():
+        if name not in config.estimators:
+            raise ConfigError(
+                f"--checkpoint {name}=...: {name!r} is not among the estimators "
+                f"{list(config.estimators)}; add it to --estimators"
+            )
+        key = getattr(ESTIMATORS.get(name), "checkpoint_option", None)
+        if key is None:
+            raise ConfigError(f"--checkpoint {name}=...: estimator {name!r} takes no checkpoint")
+        opts.setdefault(name, {})[key] = str(path)
+    return PipelineConfig.from_dict({**config.to_dict(), "estimator_options": opts})
 
 
 def _rebuild_config(data: dict[str, Any]) -> PipelineConfig:

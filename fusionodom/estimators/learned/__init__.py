@@ -11,7 +11,12 @@ from fusionodom.estimators.learned.checkpoint import (
     save_checkpoint,
 )
 from fusionodom.estimators.learned.dave_input import DAVE_INPUTS, DaveInputConfig, dave_input
-from fusionodom.estimators.learned.dave_net import AXES, DaveNet, DaveNetConfig
+from fusionodom.estimators.learned.dave_net import (
+    AXES,
+    DaveNet,
+    DaveNetConfig,
+    dave_from_checkpoint,
+)
 from fusionodom.estimators.learned.device import DEVICES, resolve_device
 from fusionodom.estimators.learned.mask_net import MaskNet, MaskNetConfig, mask_from_checkpoint
 
@@ -24,6 +29,7 @@ __all__ = [
     "DaveNetConfig",
     "MaskNet",
     "MaskNetConfig",
+    "dave_from_checkpoint",
     "dave_input",
     "load_checkpoint",
     "mask_from_checkpoint",

@@ -53,7 +53,9 @@ def _create(name: str, norm: str, **kwargs: object) -> nn.Module:
 def pooled_backbone(name: str, in_chans: int, norm: str = "batch") -> tuple[nn.Module, int]:
     """A timm model that maps ``(B, in_chans, H, W)`` to ``(B, F)`` pooled features."""
     model = _create(name, norm, num_classes=0, in_chans=in_chans)
-    return model, int(model.num_features)
+    # Models with a conv head after pooling (MobileNetV3) output head_hidden_size.
+    width = getattr(model, "head_hidden_size", None) or model.num_features
+    return model, int(width)
 
 
 def feature_backbone(

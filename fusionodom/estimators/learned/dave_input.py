@@ -106,19 +106,21 @@ class DaveInputConfig:
 def _polar_window(scan: RadarScan, cfg: DaveInputConfig) -> NDArray[np.float32]:
     """``(2, n_rows, n_columns)`` up/down rows resampled onto the fixed metric window."""
     img, _ = doppler_channels(scan)  # (2, A/2, B) in [0, 1]
-    centres = scan.range_offset_m + (np.arange(scan.num_bins) + 0.5) * scan.bin_size_m
-    r = cfg.min_range_m + (np.arange(cfg.n_columns) + 0.5) * cfg.range_step_m
-    # Average the bins that fall into one output column first (anti-aliasing), then
-    # interpolate; beyond the log's last bin the window is empty (zero power).
-    k = int(round(cfg.range_step_m / scan.bin_size_m))
-    if k > 1:
-        img = uniform_filter1d(img, size=k, axis=-1, mode="nearest")
-    idx = (r - centres[0]) / scan.bin_size_m
-    i0 = np.clip(np.floor(idx).astype(np.int64), 0, scan.num_bins - 1)
-    i1 = np.clip(i0 + 1, 0, scan.num_bins - 1)
-    w = np.clip(idx - i0, 0.0, 1.0).astype(np.float32)
-    out = img[..., i0] * (1.0 - w) + img[..., i1] * w
-    out[..., (r > centres[-1]) | (r < centres[0])] = 0.0
+    # Each column is the mean power over its range interval [r − step/2, r + step/2]:
+    # the integral of the piecewise-constant bins, read off their running sum at the
+    # column edges. Exact for any bin size, coarser or finer than the step; beyond the
+    # log's last bin the window is empty (zero power).
+    b = scan.bin_size_m
+    run = np.concatenate(
+        [np.zeros(img.shape[:-1] + (1,), np.float64), np.cumsum(img, axis=-1, dtype=np.float64)],
+        axis=-1,
+    )  # running sum at bin edges (in bins)
+    edges = cfg.min_range_m + np.arange(cfg.n_columns + 1) * cfg.range_step_m
+    pos = np.clip((edges - scan.range_offset_m) / b, 0.0, float(scan.num_bins))
+    i0 = np.minimum(np.floor(pos).astype(np.int64), scan.num_bins - 1)
+    frac = pos - i0
+    at = run[..., i0] + frac * (run[..., i0 + 1] - run[..., i0])
+    out = (np.diff(at, axis=-1) * (b / cfg.range_step_m)).astype(np.float32)
     # Azimuth pairs resampled to n_rows (linear, periodic in azimuth).
     a = out.shape[1]
     if a != cfg.n_rows:
@@ -134,9 +136,10 @@ def _ncc_map(polar: NDArray[np.float32], cfg: DaveInputConfig) -> NDArray[np.flo
     h = max(3, int(round(cfg.highpass_m / cfg.range_step_m)) | 1)
     x = polar - uniform_filter1d(polar, size=h, axis=-1, mode="nearest")
     x = x - x.mean(axis=-1, keepdims=True)
-    up, down = x[0].astype(np.float64), x[1].astype(np.float64)
+    up, down = x[0], x[1]
     n = up.shape[-1]
-    size = 1 << int(np.ceil(np.log2(2 * n)))
+    # Zero padding by max_lag is enough for the lags kept to be linear, not circular.
+    size = 1 << int(np.ceil(np.log2(n + cfg.max_lag + 1)))
     # c[ℓ] = Σ_r up[r + ℓ] · down[r]: peaks at ℓ = (r_up − r_down) / step = 2βu / step.
     c = np.fft.irfft(np.fft.rfft(up, size) * np.conj(np.fft.rfft(down, size)), size)
     lags = np.arange(-cfg.max_lag, cfg.max_lag + 1)

@@ -11,14 +11,17 @@ the bin centres, trained with L1 on that mean (no classification loss).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import torch
 from torch import Tensor, nn
 
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.learned.backbone import NORMS, pooled_backbone
+from fusionodom.estimators.learned.checkpoint import load_checkpoint, load_weights
+from fusionodom.estimators.learned.dave_input import DaveInputConfig
 
-__all__ = ["DaveNetConfig", "DaveNet", "AXES"]
+__all__ = ["DaveNetConfig", "DaveNet", "AXES", "dave_from_checkpoint"]
 
 #: The three heads, in output order.
 AXES = ("tx", "ty", "theta")
@@ -109,3 +112,26 @@ class DaveNet(nn.Module):
         """``(B, 3)`` softmax-weighted mean of the bin centres (the regression output)."""
         p = torch.softmax(logits.float(), dim=-1)
         return (p * self.support).sum(-1)
+
+
+def dave_from_checkpoint(path: str | Path) -> tuple[DaveNet, DaveInputConfig]:
+    """The trained DAVE-NN of a ``dave`` checkpoint, in eval mode, and its input config.
+
+    Raises:
+        ConfigError: not a DAVE-NN checkpoint, or weights that do not fit its architecture.
+    """
+    ck = load_checkpoint(path, "dave")
+    try:
+        net = DaveNet(DaveNetConfig(**ck["model"]["net"]))
+        inp = DaveInputConfig(**ck["model"]["input"])
+    except (KeyError, TypeError) as exc:
+        raise ConfigError(
+            f"{path}: the checkpoint's model config is not DAVE-NN's ({exc})"
+        ) from exc
+    if inp.channels != net.config.in_chans:
+        raise ConfigError(
+            f"{path}: input {inp.kind!r} has {inp.channels} channels but the network takes "
+            f"{net.config.in_chans}"
+        )
+    load_weights(net, ck["state_dict"], str(path))
+    return net.eval(), inp

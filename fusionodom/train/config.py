@@ -1,0 +1,198 @@
+"""Training configs of the two learned estimators, and the ``paper`` / ``cpu`` profiles.
+
+Choices the paper leaves open are fields here, each with the value used and why:
+
+- ``lr`` / ``batch_size`` / ``epochs``: Adam at 1e-3 (``cpu``) or 1e-4 (``paper``);
+  batches of 16 / 32 scans (pairs for G); the ``cpu`` profile is meant to be stopped
+  by ``--max-minutes``.
+- ``rotation_weight``: weight of the θ L1 term against the translation terms (rad vs
+  m); 1 for DAVE-NN (the paper regresses all three), 10 for G (a 0.1 rad error moves
+  a point at 10 m by 1 m, the size of a translation error that matters).
+- ``mirror_prob``: probability of the lateral mirror augmentation (flip y; the labels
+  ``t_y`` and ``θ`` change sign; up/down chirp rows are never exchanged).
+- Targets: DAVE-NN's target for scan k is the ground-truth motion over its own sweep,
+  ``T_k → T_{k+1}`` (see :mod:`fusionodom.estimators.dave`); G is trained on the pair
+  ``(k−1, k)`` against ``T_{k−1,k}``.
+- ``max_translation_m`` (G's matcher window) and the soft-argmax ``temperature``: the
+  matcher's settings (``matcher``); ``cpu`` uses 360 rotation bins at 128 px.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+from fusionodom.errors import ConfigError
+from fusionodom.estimators.correlation import MatcherSettings
+from fusionodom.estimators.correlative import CORRELATIVE_MODES
+from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
+from fusionodom.estimators.learned.device import resolve_device
+
+__all__ = ["PROFILES", "TASKS", "OptimConfig", "DaveTrainConfig", "MaskTrainConfig", "profile"]
+
+PROFILES = ("paper", "cpu")
+TASKS = ("dave", "mask")
+
+#: Fields that may change between a run and its ``--resume`` without changing the model.
+RESUMABLE = ("epochs", "num_workers", "device", "amp", "cache_samples")
+
+
+@dataclass(frozen=True, kw_only=True)
+class OptimConfig:
+    """How a model is fitted (shared by both tasks).
+
+    Attributes:
+        lr: Adam learning rate.
+        weight_decay: Adam weight decay.
+        batch_size: scans (DAVE-NN) or scan pairs (G) per step and process.
+        epochs: passes over the training set.
+        seed: seeds the weights, the shuffling and the augmentation.
+        num_workers: DataLoader worker processes decoding scans.
+        device: ``cpu``, ``cuda`` or ``auto``.
+        amp: automatic mixed precision on CUDA (ignored on the CPU).
+        grad_clip: clip of the gradient norm (0: none).
+        mirror_prob: probability of the lateral mirror augmentation.
+        cache_samples: keep decoded samples in memory (per process) so that only the
+            first epoch decodes scans; off for data sets larger than memory.
+    """
+
+    lr: float = 1e-3
+    weight_decay: float = 0.0
+    batch_size: int = 16
+    epochs: int = 30
+    seed: int = 0
+    num_workers: int = 0
+    device: str = "auto"
+    amp: bool = True
+    grad_clip: float = 5.0
+    mirror_prob: float = 0.5
+    cache_samples: bool = True
+
+    def __post_init__(self) -> None:
+        if not self.lr > 0:
+            raise ConfigError(f"lr must be positive, got {self.lr}")
+        if not (isinstance(self.batch_size, int) and self.batch_size >= 1):
+            raise ConfigError(f"batch_size must be a positive integer, got {self.batch_size!r}")
+        if not (isinstance(self.epochs, int) and self.epochs >= 1):
+            raise ConfigError(f"epochs must be a positive integer, got {self.epochs!r}")
+        if not (isinstance(self.num_workers, int) and self.num_workers >= 0):
+            raise ConfigError(f"num_workers must be >= 0, got {self.num_workers!r}")
+        if not 0.0 <= self.mirror_prob <= 1.0:
+            raise ConfigError(f"mirror_prob must be in [0, 1], got {self.mirror_prob}")
+        resolve_device(self.device)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DaveTrainConfig:
+    """Training DAVE-NN.
+
+    Attributes:
+        net: the architecture.
+        input: the input form.
+        optim: the fitting.
+        rotation_weight: weight of the θ L1 term.
+    """
+
+    net: DaveNetConfig = field(default_factory=DaveNetConfig)
+    input: DaveInputConfig = field(default_factory=DaveInputConfig)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    rotation_weight: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.input.channels != self.net.in_chans:
+            object.__setattr__(
+                self, "net", dataclasses.replace(self.net, in_chans=self.input.channels)
+            )
+        if not self.rotation_weight >= 0:
+            raise ConfigError(f"rotation_weight must be >= 0, got {self.rotation_weight}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class MaskTrainConfig:
+    """Training the masking network G through the matcher.
+
+    Attributes:
+        net: the architecture of G.
+        mode: the input variant (``2-channel-doppler`` is the paper's method).
+        cart_pixels: Cartesian image size.
+        resolution_m: Cartesian resolution (m/pixel).
+        antialias_range: range anti-aliasing of the Cartesian conversion.
+        matcher: the matcher's settings (its ``temperature`` is the soft-argmax τ).
+        optim: the fitting.
+        rotation_weight: weight of the θ L1 term.
+    """
+
+    net: MaskNetConfig = field(default_factory=MaskNetConfig)
+    mode: str = "2-channel-doppler"
+    cart_pixels: int = 128
+    resolution_m: float = 0.5
+    antialias_range: bool = True
+    matcher: MatcherSettings = field(default_factory=MatcherSettings)
+    optim: OptimConfig = field(default_factory=OptimConfig)
+    rotation_weight: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.mode not in CORRELATIVE_MODES:
+            raise ConfigError(f"mask input must be one of {CORRELATIVE_MODES}, got {self.mode!r}")
+        chans = 2 if self.mode == "2-channel-doppler" else 1
+        if self.net.in_chans != chans:
+            object.__setattr__(self, "net", dataclasses.replace(self.net, in_chans=chans))
+        m = dataclasses.replace(self.matcher, resolution_m=float(self.resolution_m))
+        m.max_shift_px(self.cart_pixels)
+        object.__setattr__(self, "matcher", m)
+        if not self.rotation_weight >= 0:
+            raise ConfigError(f"rotation_weight must be >= 0, got {self.rotation_weight}")
+
+    def image_spec(self) -> dict[str, Any]:
+        """The image settings a checkpoint records for the correlative estimator."""
+        return {
+            "mode": self.mode,
+            "cart_pixels": self.cart_pixels,
+            "resolution_m": float(self.resolution_m),
+            "antialias_range": self.antialias_range,
+        }
+
+
+def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
+    """The default config of ``task`` (``dave`` / ``mask``) for profile ``name``.
+
+    ``paper``: the paper's sizes (EfficientNet-B0, 255 px, for a GPU). ``cpu``: small
+    enough that the comparison trains on two CPU cores within an hour: DAVE-NN on the
+    ``ncc`` front end (100 azimuth pairs) with timm's small ``test_resnet`` (0.37 M
+    weights; ``resnet10t`` trained at a quarter of the speed on this shared machine);
+    G with ``mobilenetv3_small_100``
+    and GroupNorm at 128 px, 0.5 m/px, 360 rotation bins.
+    """
+    if task not in TASKS:
+        raise ConfigError(f"task must be one of {TASKS}, got {task!r}")
+    if name not in PROFILES:
+        raise ConfigError(f"profile must be one of {PROFILES}, got {name!r}")
+    if task == "dave":
+        if name == "paper":
+            return DaveTrainConfig(
+                net=DaveNetConfig(backbone="efficientnet_b0", norm="batch"),
+                input=DaveInputConfig(kind="cartesian", cart_pixels=255, max_range_m=64.0),
+                optim=OptimConfig(lr=1e-4, batch_size=32, epochs=50, num_workers=4),
+            )
+        return DaveTrainConfig(
+            net=DaveNetConfig(backbone="test_resnet", norm="batch"),
+            input=DaveInputConfig(kind="ncc", n_rows=100),
+            optim=OptimConfig(lr=1e-3, batch_size=16, epochs=100, num_workers=1),
+        )
+    if name == "paper":
+        return MaskTrainConfig(
+            net=MaskNetConfig(backbone="efficientnet_b0", stride=8, aspp_channels=128),
+            cart_pixels=255,
+            resolution_m=0.5,
+            matcher=MatcherSettings(max_translation_m=8.0, n_angles=720),
+            optim=OptimConfig(lr=1e-4, batch_size=8, epochs=50, num_workers=4),
+        )
+    return MaskTrainConfig(
+        net=MaskNetConfig(backbone="mobilenetv3_small_100", stride=8, aspp_channels=32,
+                          norm="group"),
+        cart_pixels=128,
+        resolution_m=0.5,
+        matcher=MatcherSettings(max_translation_m=8.0, n_angles=360),
+        optim=OptimConfig(lr=1e-3, batch_size=8, epochs=100, num_workers=1),
+    )
