@@ -14,7 +14,7 @@ Choices the paper leaves open are fields here, each with the value used and why:
   ``T_k → T_{k+1}`` (see :mod:`fusionodom.estimators.dave`); G is trained on the pair
   ``(k−1, k)`` against ``T_{k−1,k}``.
 - ``max_translation_m`` (G's matcher window) and the soft-argmax ``temperature``: the
-  matcher's settings (``matcher``); ``cpu`` uses 360 rotation bins at 128 px.
+  matcher's settings (``matcher``); ``cpu`` uses 180 rotation bins at 128 px.
 """
 
 from __future__ import annotations
@@ -159,10 +159,11 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
 
     ``paper``: the paper's sizes (EfficientNet-B0, 255 px, for a GPU). ``cpu``: small
     enough that the comparison trains on two CPU cores within an hour: DAVE-NN on the
-    ``ncc`` front end (100 azimuth pairs) with timm's small ``test_resnet`` (0.37 M
-    weights; ``resnet10t`` trained at a quarter of the speed on this shared machine);
-    G with ``mobilenetv3_small_100``
-    and GroupNorm at 128 px, 0.5 m/px, 360 rotation bins.
+    ``ncc`` front end (50 rows, each 4 azimuth pairs) with timm's small
+    ``test_efficientnet`` (0.1 M weights; ``resnet10t`` trained at a quarter of the
+    speed on this shared machine); G with timm's ``test_resnet`` encoder (BatchNorm: a
+    batch of 8 pairs is 16 images) at 128 px, 0.5 m/px, 180 rotation bins and no 180°
+    test (at 4 Hz no vehicle turns by more than 90° between scans).
     """
     if task not in TASKS:
         raise ConfigError(f"task must be one of {TASKS}, got {task!r}")
@@ -176,8 +177,8 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
                 optim=OptimConfig(lr=1e-4, batch_size=32, epochs=50, num_workers=4),
             )
         return DaveTrainConfig(
-            net=DaveNetConfig(backbone="test_resnet", norm="batch"),
-            input=DaveInputConfig(kind="ncc", n_rows=100),
+            net=DaveNetConfig(backbone="test_efficientnet", norm="batch"),
+            input=DaveInputConfig(kind="ncc", n_rows=50),
             optim=OptimConfig(lr=1e-3, batch_size=16, epochs=100, num_workers=1),
         )
     if name == "paper":
@@ -189,10 +190,9 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
             optim=OptimConfig(lr=1e-4, batch_size=8, epochs=50, num_workers=4),
         )
     return MaskTrainConfig(
-        net=MaskNetConfig(backbone="mobilenetv3_small_100", stride=8, aspp_channels=32,
-                          norm="group"),
+        net=MaskNetConfig(backbone="test_resnet", stride=8, aspp_channels=32, norm="batch"),
         cart_pixels=128,
         resolution_m=0.5,
-        matcher=MatcherSettings(max_translation_m=8.0, n_angles=360),
+        matcher=MatcherSettings(max_translation_m=8.0, n_angles=180, resolve_180=False),
         optim=OptimConfig(lr=1e-3, batch_size=8, epochs=100, num_workers=1),
     )

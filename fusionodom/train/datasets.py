@@ -35,7 +35,7 @@ from fusionodom.estimators.correlative import CorrelativeConfig, scan_image
 from fusionodom.estimators.learned import DaveInputConfig, dave_input
 from fusionodom.io import RadarLog
 
-__all__ = ["DaveScanDataset", "MaskPairDataset", "EpochKeys", "mirror_target"]
+__all__ = ["DaveScanDataset", "MaskPairDataset", "EpochKeys", "ShardSampler", "mirror_target"]
 
 log = logging.getLogger(__name__)
 
@@ -62,6 +62,26 @@ class EpochKeys(Sampler):
 
     def __len__(self) -> int:
         return len(self.sampler)
+
+
+class ShardSampler(Sampler):
+    """Indices ``rank, rank + world, …`` in order: every sample exactly once over all ranks.
+
+    (``DistributedSampler`` pads the shards to equal length by repeating samples, which
+    would count some validation samples twice.)
+    """
+
+    def __init__(self, n: int, rank: int, world: int) -> None:
+        self.n, self.rank, self.world = int(n), int(rank), int(world)
+
+    def set_epoch(self, epoch: int) -> None:
+        """Nothing to reshuffle (for :class:`EpochKeys`)."""
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(range(self.rank, self.n, self.world))
+
+    def __len__(self) -> int:
+        return len(range(self.rank, self.n, self.world))
 
 
 class _LogDataset(Dataset):

@@ -48,7 +48,7 @@ from fusionodom.estimators.learned.checkpoint import (
 from fusionodom.estimators.learned.device import resolve_device
 from fusionodom.train.config import RESUMABLE, DaveTrainConfig, MaskTrainConfig
 from fusionodom.train.curves import plot_loss_curves
-from fusionodom.train.datasets import EpochKeys
+from fusionodom.train.datasets import EpochKeys, ShardSampler
 from fusionodom.train.tasks import make_task
 
 __all__ = ["FitResult", "fit", "last_path"]
@@ -176,9 +176,7 @@ def fit(
         DistributedSampler(train_set, num_replicas=world, rank=rank, shuffle=True,
                            seed=opt_cfg.seed)
     )
-    val_sampler = EpochKeys(
-        DistributedSampler(val_set, num_replicas=world, rank=rank, shuffle=False)
-    )
+    val_sampler = EpochKeys(ShardSampler(len(val_set), rank, world))
     t_start = time.perf_counter()
     steps = 0
     stop = False

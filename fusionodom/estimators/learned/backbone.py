@@ -10,6 +10,7 @@ does not depend on the batch at all, and it keeps training and evaluation identi
 from __future__ import annotations
 
 import timm
+from timm.layers import BatchNormAct2d, GroupNormAct
 from torch import nn
 
 from fusionodom.errors import ConfigError
@@ -20,16 +21,25 @@ NORMS = ("batch", "group")
 
 
 def _groups(channels: int, max_groups: int = 8) -> int:
-    g = min(max_groups, channels)
+    # At least two channels per group: a 1 × 1 map (ASPP's pooling branch) still normalises.
+    g = max(1, min(max_groups, channels // 2))
     while channels % g:
         g -= 1
     return g
 
 
 def batchnorm_to_groupnorm(module: nn.Module) -> nn.Module:
-    """Replace every ``BatchNorm2d`` in ``module`` (in place) by a ``GroupNorm``."""
+    """Replace every ``BatchNorm2d`` in ``module`` (in place) by a ``GroupNorm``.
+
+    timm's fused ``BatchNormAct2d`` becomes a ``GroupNormAct`` that keeps its activation.
+    """
     for name, child in module.named_children():
-        if isinstance(child, nn.BatchNorm2d):
+        if isinstance(child, BatchNormAct2d):
+            c = child.num_features
+            gn = GroupNormAct(c, num_groups=_groups(c), apply_act=False)
+            gn.act, gn.drop = child.act, child.drop
+            setattr(module, name, gn)
+        elif isinstance(child, nn.BatchNorm2d):
             c = child.num_features
             setattr(module, name, nn.GroupNorm(_groups(c), c, affine=True))
         else:
