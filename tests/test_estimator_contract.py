@@ -30,8 +30,32 @@ def scans():
     return a, b
 
 
+#: Estimators built here with untrained weights (contract checks only, not accuracy).
+UNTRAINED = ("dave",)
+
+
+@pytest.fixture(scope="module")
+def estimator_options(tmp_path_factory):
+    """Options an estimator needs beyond its defaults: DAVE-NN needs trained weights
+    (here a tiny network with its initial weights: the contract, not the accuracy)."""
+    from learned_fixtures import tiny_dave
+
+    from fusionodom.estimators.learned import DaveNet, save_checkpoint
+    from fusionodom.estimators.learned.checkpoint import as_plain
+
+    cfg = tiny_dave()
+    path = tmp_path_factory.mktemp("contract") / "dave.pt"
+    save_checkpoint(path, {"kind": "dave", "state_dict": DaveNet(cfg.net).state_dict(),
+                           "model": {"net": as_plain(cfg.net), "input": as_plain(cfg.input)}})
+    return {"dave": {"checkpoint": str(path)}}
+
+
 @pytest.fixture(params=fusionodom.list_estimators())
-def name(request):
+def name(request, estimator_options, monkeypatch):
+    opts = estimator_options.get(request.param, {})
+    create = fusionodom.create_estimator
+    monkeypatch.setattr(fusionodom, "create_estimator",
+                        lambda n, **kw: create(n, **{**opts, **kw}))
     return request.param
 
 
@@ -89,6 +113,9 @@ def test_observed_components_match_the_known_motion(name, scans):
     Every estimator observes the translation in this feature-rich, modulated scene, and
     whatever it claims to observe (σ < 1) is within 3σ plus a small floor of the truth.
     """
+    if name in UNTRAINED:
+        pytest.skip(f"{name} runs here with untrained weights: its accuracy is measured on "
+                    "held-out logs (docs/estimators.md, learned estimators)")
     a, b = scans
     e = fusionodom.create_estimator(name).estimate(a, b)
     assert e.valid

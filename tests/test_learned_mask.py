@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 import torch
 from learned_fixtures import tiny_log, tiny_mask
-from test_correlation_core import N, RES, blob_image, scene
+from test_correlation_core import RES, N, blob_image, scene
 
 import fusionodom
 from fusionodom.errors import ConfigError
@@ -55,7 +55,8 @@ def test_gradients_reach_the_mask_through_the_matcher_and_lower_the_loss():
     assert grads and all(torch.isfinite(g).all() for g in grads.values())
     enc = [g for n, g in grads.items() if n.startswith("encoder")]
     head = [g for n, g in grads.items() if n.startswith("head")]
-    assert max(float(g.abs().max()) for g in enc) > 0 and max(float(g.abs().max()) for g in head) > 0
+    assert max(float(g.abs().max()) for g in enc) > 0
+    assert max(float(g.abs().max()) for g in head) > 0
     with torch.no_grad():
         for n, p in net.named_parameters():
             if n in grads:

@@ -38,10 +38,15 @@ def test_global_registries_are_populated():
     from fusionodom.estimators.base import Estimator
     from fusionodom.fusers import Fuser
 
-    # The built-in names are there, and each creates an object of that name and protocol.
-    assert {"correlative", "doppler"} <= set(fusionodom.list_estimators())
+    # The built-in names are there, and each creates an object of that name and protocol
+    # (an estimator that needs trained weights says so instead).
+    assert {"correlative", "doppler", "dave"} <= set(fusionodom.list_estimators())
     assert {"softmax", "kalman", "pose-graph", "none"} <= set(fusionodom.list_fusers())
     for name in fusionodom.list_estimators():
+        if name == "dave":
+            with pytest.raises(fusionodom.ConfigError, match="checkpoint"):
+                fusionodom.create_estimator(name)
+            continue
         est = fusionodom.create_estimator(name)
         assert isinstance(est, Estimator) and est.name == name
     for name in fusionodom.list_fusers():

@@ -137,6 +137,12 @@ def build_config(args: argparse.Namespace) -> PipelineConfig:
         cfg = PipelineConfig.from_dict({**d, **over})
     if getattr(args, "checkpoint", None):
         cfg = with_checkpoints(cfg, _checkpoint_args(args.checkpoint))
+    # softmax's velocity estimator defaults to doppler; with dave instead, DAVE-NN is it.
+    ests, fo = cfg.estimators, cfg.fuser_options
+    if cfg.fuser == "softmax" and "dave" in ests and "doppler" not in ests and "velocity" not in fo:
+        cfg = PipelineConfig.from_dict(
+            {**cfg.to_dict(), "fuser_options": {**dict(fo), "velocity": "dave"}}
+        )
     return cfg
 
 
