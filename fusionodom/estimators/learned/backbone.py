@@ -9,8 +9,6 @@ does not depend on the batch at all, and it keeps training and evaluation identi
 
 from __future__ import annotations
 
-import timm
-from timm.layers import BatchNormAct2d, GroupNormAct
 from torch import nn
 
 from fusionodom.errors import ConfigError
@@ -33,6 +31,7 @@ def batchnorm_to_groupnorm(module: nn.Module) -> nn.Module:
 
     timm's fused ``BatchNormAct2d`` becomes a ``GroupNormAct`` that keeps its activation.
     """
+    from timm.layers import BatchNormAct2d, GroupNormAct  # timm loads only when a model does
     for name, child in module.named_children():
         if isinstance(child, BatchNormAct2d):
             c = child.num_features
@@ -50,6 +49,8 @@ def batchnorm_to_groupnorm(module: nn.Module) -> nn.Module:
 def _create(name: str, norm: str, **kwargs: object) -> nn.Module:
     if norm not in NORMS:
         raise ConfigError(f"norm must be one of {NORMS}, got {norm!r}")
+    import timm  # here, not at module level: importing fusionodom must not pay for timm
+
     try:
         model = timm.create_model(name, pretrained=False, **kwargs)
     except (RuntimeError, ValueError, TypeError) as exc:
@@ -76,7 +77,7 @@ def feature_backbone(
     Returns:
         The encoder (its forward returns a list of one tensor) and its channel count.
     """
-    probe = timm.create_model(name, pretrained=False, features_only=True, in_chans=in_chans)
+    probe = _create(name, "batch", features_only=True, in_chans=in_chans)
     reductions = list(probe.feature_info.reduction())
     if stride not in reductions:
         raise ConfigError(

@@ -17,7 +17,6 @@ from typing import Any
 import torch
 import torch.nn.functional as nnf
 from torch import Tensor, nn
-from torchvision.models.segmentation.deeplabv3 import ASPP
 
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.learned.backbone import NORMS, batchnorm_to_groupnorm, feature_backbone
@@ -65,6 +64,9 @@ class MaskNet(nn.Module):
     """``(B, in_chans, H, W)`` scans in [0, 1] → ``(B, 1, H, W)`` mask in [0, 1]."""
 
     def __init__(self, config: MaskNetConfig) -> None:
+        # torchvision loads here, not when fusionodom is imported.
+        from torchvision.models.segmentation.deeplabv3 import ASPP
+
         super().__init__()
         self.config = config
         self.encoder, ch = feature_backbone(config.backbone, config.in_chans, config.stride,
