@@ -101,11 +101,13 @@ def main() -> None:
             d0, m0 = initial_checkpoints(Path(tmp))
             dave, mask = dave or d0, mask or m0
         result["inference_cpu_profile"] = inference(log, dave, mask, args.scans, args.repeats)
-    result["training"] = {
-        f"{task}/{prof}": training(task, prof, [args.log], [args.val_log], args.steps)
-        for prof in args.profiles
-        for task in ("dave", "mask")
-    }
+    print(json.dumps(result, indent=2), flush=True)
+    result["training"] = {}
+    for prof in args.profiles:
+        for task in ("dave", "mask"):
+            r = training(task, prof, [args.log], [args.val_log], args.steps)
+            result["training"][f"{task}/{prof}"] = r
+            print(json.dumps({f"training {task}/{prof}": r}), flush=True)
     print(json.dumps(result, indent=2))
 
 

@@ -26,7 +26,7 @@ def tiny_optim(**kw) -> OptimConfig:
 def tiny_dave(**optim) -> DaveTrainConfig:
     return DaveTrainConfig(
         net=DaveNetConfig(backbone="test_resnet", hidden=(32, 32), head_hidden=16, bins=31,
-                          norm="group"),
+                          norm="batch"),
         input=DaveInputConfig(kind="ncc", n_rows=16, max_range_m=40.0, range_step_m=0.2,
                               max_lag=12),
         optim=tiny_optim(**optim),

@@ -91,12 +91,12 @@ def test_a_few_dozen_steps_lower_the_loss_on_a_fixed_batch(logs):
     net = DaveNet(cfg.net)
     opt = torch.optim.Adam(net.parameters(), lr=3e-3)
     losses = []
-    for _ in range(40):
+    for _ in range(30):
         opt.zero_grad()
         loss = (net.expectation(net(x)) - y).abs().sum(-1).mean()
         loss.backward()
         opt.step()
-        losses.append(float(loss))
+        losses.append(float(loss.detach()))
     assert losses[-1] < 0.3 * losses[0], losses[::8]
 
 
