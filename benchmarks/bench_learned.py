@@ -3,9 +3,9 @@
 1. Inference at the ``cpu`` profile: ``correlative`` with the learned mask G plus
    ``dave`` on consecutive scans of a log (each scan's network outputs computed once,
    as in a pipeline), in scans per second; the sensor produces 4 scans per second.
-2. Training throughput (scans or scan pairs per second, optimiser steps included, the
-   first step's decoding excluded) of both tasks at both profiles, for ``--steps``
-   steps each.
+2. Training throughput (scans or scan pairs per second over ``--steps`` optimiser steps,
+   decoding included as with ``--workers 0``, validation excluded) of both tasks at
+   both profiles.
 
 Weights do not change the speed: without ``--dave`` / ``--mask`` checkpoints, models of
 the profile's architecture with their initial weights are saved to a temporary folder.
@@ -68,16 +68,12 @@ def training(task: str, prof: str, logs: list[str], val: list[str], steps: int) 
     cfg = dataclasses.replace(cfg, optim=dataclasses.replace(
         cfg.optim, num_workers=0, epochs=1, device="cpu", cache_samples=False))
     with tempfile.TemporaryDirectory() as tmp:
-        # Two runs: 1 step (model build, decoding warm-up) and 1 + steps; the difference
-        # is the steady-state cost of `steps` steps.
-        t0 = time.perf_counter()
-        fit(cfg, logs, val, Path(tmp) / "a.pt", progress=False, max_steps=1)
-        t1 = time.perf_counter()
-        fit(cfg, logs, val, Path(tmp) / "b.pt", progress=False, max_steps=1 + steps)
-        t2 = time.perf_counter()
-    per_step = ((t2 - t1) - (t1 - t0)) / steps
-    samples = cfg.optim.batch_size
-    return {"batch": samples, "s_per_step": per_step, "samples_per_s": samples / per_step,
+        r = fit(cfg, logs, val, Path(tmp) / "a.pt", progress=False, max_steps=steps)
+    h = r.history[-1]
+    # The loop's own rate: samples over the training part of the epoch (decoding in the
+    # loop, as with --workers 0; validation excluded).
+    return {"batch": cfg.optim.batch_size, "steps": len(h["step_losses"]),
+            "samples_per_s": h["scans_per_s"],
             "unit": "scans" if task == "dave" else "scan pairs"}
 
 
