@@ -161,7 +161,7 @@ def test_resume_continues_the_same_loss_curve_and_mismatch_is_refused(tmp_path, 
                   progress=False)
     a = [v for h in straight.history for v in h["step_losses"]]
     b = [v for h in resumed.history for v in h["step_losses"]]
-    assert len(a) == len(b) == 2 * 3  # 10 scans → 9 samples → 3 batches of 4 per epoch
+    assert len(a) == len(b) == 2 * 2  # 10 scans → 9 samples → 2 full batches of 4 an epoch
     np.testing.assert_allclose(b, a, rtol=1e-6)
     assert (tmp_path / "a.loss.png").stat().st_size > 1000
     ck = torch.load(straight.best, weights_only=True)

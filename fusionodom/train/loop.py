@@ -181,20 +181,23 @@ def fit(
     steps = 0
     stop = False
 
-    def loader(ds: Any, sampler: Sampler) -> DataLoader:
+    def loader(ds: Any, sampler: Sampler, train: bool) -> DataLoader:
         # Created once: persistent workers keep their decoded-sample caches across epochs.
+        # Training drops a last, short batch (BatchNorm cannot normalise one sample on a
+        # 1 × 1 map; the shuffle changes which samples wait for the next epoch).
         return DataLoader(
             ds,
             batch_size=opt_cfg.batch_size,
             sampler=sampler,
             num_workers=opt_cfg.num_workers,
             pin_memory=device.type == "cuda",
-            drop_last=False,
+            drop_last=train and len(sampler) >= opt_cfg.batch_size,
             generator=torch.Generator().manual_seed(opt_cfg.seed),
             persistent_workers=opt_cfg.num_workers > 0,
         )
 
-    train_loader, val_loader = loader(train_set, train_sampler), loader(val_set, val_sampler)
+    train_loader = loader(train_set, train_sampler, train=True)
+    val_loader = loader(val_set, val_sampler, train=False)
     for epoch in range(start_epoch, opt_cfg.epochs):
         train_sampler.set_epoch(epoch)
         ddp.train()
@@ -237,7 +240,7 @@ def fit(
             "train_loss": float(sum(step_losses) / max(len(step_losses), 1)),
             **val,
             "scans_per_s": train_rate,
-            "partial": stop and len(step_losses) < len(train_sampler) // opt_cfg.batch_size,
+            "partial": stop and len(step_losses) < len(train_loader),
             "step_losses": step_losses,
         }
         history.append(entry)
