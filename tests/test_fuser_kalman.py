@@ -11,8 +11,7 @@ from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.errors import ConfigError, EstimatorError
 from fusionodom.fusers import KalmanFuser
-from fusionodom.fusers.twist import exp_jacobian, log_jacobian
-from fusionodom.geometry import exp, log
+from fusionodom.geometry import exp, exp_jacobian, log, log_jacobian
 
 
 def est(mean, cov, name):

@@ -58,8 +58,9 @@ def test_log_inverts_exp(w):
 
 
 @settings(max_examples=100, deadline=None)
-@given(twist)
+@given(twist.filter(lambda w: abs(w[2]) > 1e-3))
 def test_log_matches_gtsam(w):
+    # As for exp: GTSAM's Logmap loses ~1e-7 at θ ~ 1e-9 (log_inverts_exp covers those).
     p = gtsam.Pose2(*exp(w))
     np.testing.assert_allclose(log(exp(w)), gtsam.Pose2.Logmap(p), atol=1e-9)
 

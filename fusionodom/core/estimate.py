@@ -12,10 +12,14 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.core.grids import ScoreGrid1D, ScoreGrid2D
 from fusionodom.errors import EstimateError
 
-__all__ = ["Estimate", "invalid_estimate", "UNOBSERVED_VARIANCE"]
+__all__ = ["Estimate", "invalid_estimate", "UNOBSERVED_THRESHOLD", "UNOBSERVED_VARIANCE"]
 
 #: Variance (units²) given to a component an estimator cannot observe, e.g. θ from Doppler.
 UNOBSERVED_VARIANCE = 1e6
+
+#: A variance at or above this (a tenth of ``UNOBSERVED_VARIANCE``) marks a component as
+#: unobserved, for fusers and the pipeline alike.
+UNOBSERVED_THRESHOLD = 0.1 * UNOBSERVED_VARIANCE
 
 
 @dataclass(frozen=True, eq=False)

@@ -31,7 +31,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -39,13 +38,16 @@ from numpy.typing import NDArray
 from scipy.stats import chi2
 
 from fusionodom.core import Estimate, invalid_estimate
-from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.core.options import resolve_config
+from fusionodom.core.estimate import UNOBSERVED_THRESHOLD, UNOBSERVED_VARIANCE
 from fusionodom.core.order import check_dt
 from fusionodom.errors import ConfigError
-from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD, observed_mask, usable_estimates
-from fusionodom.fusers.twist import exp_jacobian, log_jacobian
-from fusionodom.geometry import exp, log
+from fusionodom.fusers.configured import (
+    ConfiguredFuser,
+    accel_noise_option,
+    estimator_names_option,
+)
+from fusionodom.fusers.selection import observed_mask, usable_estimates
+from fusionodom.geometry import exp, exp_jacobian, log, log_jacobian
 from fusionodom.registry import register_fuser
 
 __all__ = [
@@ -83,16 +85,10 @@ class KalmanConfig:
     max_rejected_steps: int = 4
 
     def __post_init__(self) -> None:
-        if self.estimators is not None:
-            ests = (self.estimators,) if isinstance(self.estimators, str) else self.estimators
-            object.__setattr__(self, "estimators", tuple(ests))
-        acc = tuple(float(v) for v in self.accel_noise)
-        if len(acc) != 3 or not all(np.isfinite(v) and v > 0 for v in acc):
-            raise ConfigError(
-                "kalman fuser option accel_noise must be three positive numbers "
-                f"(sigma_ax, sigma_ay, sigma_alpha), got {self.accel_noise!r}"
-            )
-        object.__setattr__(self, "accel_noise", acc)
+        object.__setattr__(self, "estimators", estimator_names_option(self.estimators))
+        object.__setattr__(
+            self, "accel_noise", accel_noise_option(self.accel_noise, "kalman fuser")
+        )
         p = self.gate_probability
         if p is not None and not 0.0 < p < 1.0:
             raise ConfigError(
@@ -160,7 +156,7 @@ def twist_measurement(
 
 
 @register_fuser("kalman")
-class KalmanFuser:
+class KalmanFuser(ConfiguredFuser[KalmanConfig]):
     """A constant-velocity Kalman filter with chi-square gating (see the module docstring).
 
     Args:
@@ -169,15 +165,7 @@ class KalmanFuser:
     """
 
     name = "kalman"
-
-    @property
-    def inputs(self) -> tuple[str, ...]:
-        """Estimator names this fuser needs; empty: it uses whatever valid estimates come."""
-        return tuple(self.config.estimators or ())
-
-    def __init__(self, *, config: KalmanConfig | None = None, **options: Any) -> None:
-        self.config = resolve_config(KalmanConfig, config, options, f"fuser {self.name!r}")
-        self.reset()
+    config_class = KalmanConfig
 
     @property
     def state(self) -> NDArray[np.float64]:

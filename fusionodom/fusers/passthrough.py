@@ -4,11 +4,10 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 from fusionodom.core import Estimate, invalid_estimate
-from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
+from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
 __all__ = ["PassthroughConfig", "PassthroughFuser"]
@@ -33,7 +32,7 @@ class PassthroughConfig:
 
 
 @register_fuser("none")
-class PassthroughFuser:
+class PassthroughFuser(ConfiguredFuser[PassthroughConfig]):
     """Returns ``estimates[source]`` (mean, covariance, grids), renamed ``"none"``.
 
     Args:
@@ -42,17 +41,12 @@ class PassthroughFuser:
     """
 
     name = "none"
+    config_class = PassthroughConfig
 
     @property
     def inputs(self) -> tuple[str, ...]:
         """Estimator names this fuser needs (checked when a pipeline is built)."""
         return (self.config.source,)
-
-    def __init__(self, *, config: PassthroughConfig | None = None, **options: Any) -> None:
-        self.config = resolve_config(PassthroughConfig, config, options, f"fuser {self.name!r}")
-
-    def reset(self) -> None:
-        """Nothing to forget: the fuser is stateless."""
 
     def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
         """The source's estimate, or an invalid one if it is missing or invalid (``dt`` unused)."""

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import gtsam
 import numpy as np
@@ -43,9 +42,13 @@ from numpy.typing import NDArray
 
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.core.options import resolve_config
 from fusionodom.core.order import check_dt
 from fusionodom.errors import ConfigError
+from fusionodom.fusers.configured import (
+    ConfiguredFuser,
+    accel_noise_option,
+    estimator_names_option,
+)
 from fusionodom.fusers.selection import observed_mask, usable_estimates
 from fusionodom.geometry import exp, log
 from fusionodom.registry import register_fuser
@@ -99,9 +102,7 @@ class PoseGraphConfig:
     iterations: int = 3
 
     def __post_init__(self) -> None:
-        if self.estimators is not None:
-            ests = (self.estimators,) if isinstance(self.estimators, str) else self.estimators
-            object.__setattr__(self, "estimators", tuple(ests))
+        object.__setattr__(self, "estimators", estimator_names_option(self.estimators))
         for name, lo in (("window", 3), ("iterations", 1)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int) or v < lo:
@@ -117,13 +118,9 @@ class PoseGraphConfig:
             raise ConfigError(
                 f"pose-graph fuser option robust_k must be positive or None, got {self.robust_k!r}"
             )
-        acc = tuple(float(v) for v in self.accel_noise)
-        if len(acc) != 3 or not all(np.isfinite(v) and v > 0 for v in acc):
-            raise ConfigError(
-                "pose-graph fuser option accel_noise must be three positive numbers, "
-                f"got {self.accel_noise!r}"
-            )
-        object.__setattr__(self, "accel_noise", acc)
+        object.__setattr__(
+            self, "accel_noise", accel_noise_option(self.accel_noise, "pose-graph fuser")
+        )
 
 
 def _block_rotation(theta: float) -> NDArray[np.float64]:
@@ -204,7 +201,7 @@ def _positive_definite(cov: NDArray[np.float64]) -> NDArray[np.float64]:
 
 
 @register_fuser("pose-graph")
-class PoseGraphFuser:
+class PoseGraphFuser(ConfiguredFuser[PoseGraphConfig]):
     """A robust sliding-window pose graph solved with iSAM2 (see the module docstring).
 
     Args:
@@ -213,15 +210,7 @@ class PoseGraphFuser:
     """
 
     name = "pose-graph"
-
-    @property
-    def inputs(self) -> tuple[str, ...]:
-        """Estimator names this fuser needs; empty: it uses whatever valid estimates come."""
-        return tuple(self.config.estimators or ())
-
-    def __init__(self, *, config: PoseGraphConfig | None = None, **options: Any) -> None:
-        self.config = resolve_config(PoseGraphConfig, config, options, f"fuser {self.name!r}")
-        self.reset()
+    config_class = PoseGraphConfig
 
     def reset(self) -> None:
         """Forget the graph; the next update starts a new one at the identity."""

@@ -8,13 +8,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.core import Estimate
-from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.core.estimate import UNOBSERVED_THRESHOLD
 
 __all__ = ["UNOBSERVED_THRESHOLD", "observed_mask", "usable_estimates"]
-
-#: A variance at or above this (a tenth of ``UNOBSERVED_VARIANCE``, the pipeline's rule)
-#: marks a component as unobserved.
-UNOBSERVED_THRESHOLD = 0.1 * UNOBSERVED_VARIANCE
 
 
 def observed_mask(cov: ArrayLike) -> NDArray[np.bool_]:

@@ -38,7 +38,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -46,8 +45,8 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, invalid_estimate
 from fusionodom.core import softmax as softmax_fn
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
+from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
 __all__ = [
@@ -153,7 +152,7 @@ def scan_matcher_profile(volume: ScoreGrid2D, support: ArrayLike, axis: str = "t
 
 
 @register_fuser("softmax")
-class SoftmaxFuser:
+class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
     """The paper's complementary filter (stateless; see the module docstring).
 
     Args:
@@ -162,17 +161,12 @@ class SoftmaxFuser:
     """
 
     name = "softmax"
+    config_class = SoftmaxConfig
 
     @property
     def inputs(self) -> tuple[str, ...]:
         """Estimator names this fuser needs (checked when a pipeline is built)."""
         return (self.config.scan_matcher, self.config.velocity)
-
-    def __init__(self, *, config: SoftmaxConfig | None = None, **options: Any) -> None:
-        self.config = resolve_config(SoftmaxConfig, config, options, f"fuser {self.name!r}")
-
-    def reset(self) -> None:
-        """Nothing to forget: the filter is stateless."""
 
     def update(self, estimates: Mapping[str, Estimate], dt: float) -> Estimate:
         """Fuse the scan matcher's and the velocity estimator's estimates (``dt`` unused)."""
