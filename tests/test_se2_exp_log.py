@@ -96,3 +96,20 @@ def test_bad_shape_raises_config_error():
         exp(np.zeros(2))
     with pytest.raises(ConfigError, match="pose"):
         log(np.zeros((3, 2)))
+
+
+def test_series_and_closed_forms_agree_at_the_shared_cut_off():
+    # One cut-off for exp, log and their Jacobians: just below it the series, just above
+    # it the closed forms; a smooth map must not jump between the two (a missing series
+    # term would jump by ~θ⁴/120 · 2.5 = 2e-10; the closed-form Jacobians carry ~eps/θ² =
+    # 2e-12 of round-off at the cut-off).
+    from fusionodom.geometry import exp_jacobian, log_jacobian
+    from fusionodom.geometry.se2 import SERIES_ANGLE
+
+    for sign in (1.0, -1.0):
+        lo, hi = sign * SERIES_ANGLE * (1 - 1e-12), sign * SERIES_ANGLE * (1 + 1e-12)
+        w_lo, w_hi = np.array([2.5, 0.3, lo]), np.array([2.5, 0.3, hi])
+        np.testing.assert_allclose(exp(w_lo), exp(w_hi), rtol=0, atol=5e-12)
+        np.testing.assert_allclose(log(w_lo), log(w_hi), rtol=0, atol=5e-12)
+        np.testing.assert_allclose(exp_jacobian(w_lo), exp_jacobian(w_hi), rtol=0, atol=5e-12)
+        np.testing.assert_allclose(log_jacobian(w_lo), log_jacobian(w_hi), rtol=0, atol=5e-12)

@@ -12,11 +12,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from fusionodom.geometry.se2 import SERIES_ANGLE
+
 __all__ = ["log_jacobian", "exp_jacobian"]
 
-# Below this |θ| (rad) the derivative coefficients use Taylor series: the closed forms
-# subtract nearly equal numbers (relative error ~ eps / θ²).
-_SERIES_ANGLE = 1e-2
 
 
 def log_jacobian(pose: ArrayLike) -> NDArray[np.float64]:
@@ -29,7 +28,7 @@ def log_jacobian(pose: ArrayLike) -> NDArray[np.float64]:
     ``α' = cot(θ/2)/2 − θ / (4 sin²(θ/2))`` (series ``−θ/6 − θ³/180 − θ⁵/5040``).
     """
     x, y, t = (float(v) for v in np.asarray(pose, dtype=np.float64))
-    if abs(t) < _SERIES_ANGLE:
+    if abs(t) < SERIES_ANGLE:
         t2 = t * t
         alpha = 1.0 - t2 / 12.0 - t2 * t2 / 720.0
         d_alpha = -t / 6.0 - t * t2 / 180.0 - t * t2 * t2 / 5040.0
@@ -58,7 +57,7 @@ def exp_jacobian(twist: ArrayLike) -> NDArray[np.float64]:
     """
     rx, ry, t = (float(v) for v in np.asarray(twist, dtype=np.float64))
     t2 = t * t
-    if abs(t) < _SERIES_ANGLE:
+    if abs(t) < SERIES_ANGLE:
         a = 1.0 - t2 / 6.0 + t2 * t2 / 120.0
         b = t / 2.0 - t * t2 / 24.0 + t * t2 * t2 / 720.0
         da = -t / 3.0 + t * t2 / 30.0 - t * t2 * t2 / 840.0

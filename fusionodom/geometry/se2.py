@@ -135,8 +135,11 @@ def transform_points(pose: ArrayLike, points: ArrayLike) -> NDArray[np.float64]:
     return np.stack([x, y], axis=-1)
 
 
-# Below this angle (rad) the SE(2) exp/log use Taylor series: the closed forms divide by θ.
-_SMALL_ANGLE = 1e-4
+#: Below this |θ| (rad) the SE(2) maps and their Jacobians (:mod:`.jacobians`) use Taylor
+#: series: the closed forms divide by θ, and the Jacobians' subtract nearly equal numbers
+#: (relative error ~ eps / θ²). The series run to θ⁴ (θ⁵), so their truncation error
+#: at the cut-off, ~θ⁶ / 5040 ≈ 2e-16, is below round-off.
+SERIES_ANGLE = 1e-2
 
 
 def exp(twist: ArrayLike) -> NDArray[np.float64]:
@@ -189,17 +192,22 @@ def log(pose: ArrayLike) -> NDArray[np.float64]:
 
 def _v_coefficients(t: NDArray[np.float64]) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """``(sin θ / θ, (1 − cos θ) / θ)``, by series near zero."""
-    small = np.abs(t) < _SMALL_ANGLE
+    small = np.abs(t) < SERIES_ANGLE
     safe = np.where(small, 1.0, t)
     t2 = t * t
-    a = np.where(small, 1.0 - t2 / 6.0, np.sin(safe) / safe)
+    a = np.where(small, 1.0 - t2 / 6.0 + t2 * t2 / 120.0, np.sin(safe) / safe)
     # 1 − cos θ = 2 sin²(θ/2) avoids the cancellation of the direct form at small θ.
-    b = np.where(small, t / 2.0 - t * t2 / 24.0, 2.0 * np.sin(0.5 * safe) ** 2 / safe)
+    b = np.where(
+        small,
+        t / 2.0 - t * t2 / 24.0 + t * t2 * t2 / 720.0,
+        2.0 * np.sin(0.5 * safe) ** 2 / safe,
+    )
     return a, b
 
 
 def _half_cot(t: NDArray[np.float64]) -> NDArray[np.float64]:
     """``(θ/2) cot(θ/2)``, by series near zero."""
-    small = np.abs(t) < _SMALL_ANGLE
+    small = np.abs(t) < SERIES_ANGLE
     half = 0.5 * np.where(small, 1.0, t)
-    return np.where(small, 1.0 - t * t / 12.0, half * np.cos(half) / np.sin(half))
+    t2 = t * t
+    return np.where(small, 1.0 - t2 / 12.0 - t2 * t2 / 720.0, half * np.cos(half) / np.sin(half))
