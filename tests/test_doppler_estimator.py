@@ -51,7 +51,7 @@ def test_neighbour_pairs_follow_the_chirp_array():
 def test_radial_velocity_sign_and_projection():
     v = np.array([10.0, 0.0])
     s = render_scan(scene(1), (0, 0, 0), body_velocity=v, chirp="odd_up", **KW)
-    m = radial_velocities(s, DopplerConfig().radial_settings())
+    m = radial_velocities(s, DopplerConfig().radial)
     assert m.count > 200
     pred = v[0] * np.cos(m.azimuth)  # closing ahead (u > 0), opening behind
     assert np.median(np.abs(m.u - pred)) < 0.1
@@ -252,4 +252,4 @@ def test_config_errors():
     with pytest.raises(fusionodom.ConfigError):
         DopplerEstimator(tx_support_m=(5.0, -1.0))
     with pytest.raises(fusionodom.ConfigError):
-        DopplerEstimator(min_range_m=50.0, max_range_m=10.0)
+        DopplerEstimator(radial={"min_range_m": 50.0, "max_range_m": 10.0})

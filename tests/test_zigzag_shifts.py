@@ -8,6 +8,7 @@ import torch
 from scipy.ndimage import gaussian_filter1d
 
 from fusionodom.radar.zigzag import (
+    DenoiseSettings,
     _floor,
     denoise_profiles,
     pair_shifts,
@@ -52,7 +53,7 @@ def test_denoise_keeps_targets_and_drops_noise():
     n = 4000
     noise = rng.standard_normal((50, n)) * 0.05 + 0.3
     targets = pulses(n, [500, 1500, 2500, 3500], width=2.0) * 0.8
-    out = denoise_profiles(noise + targets[None])
+    out = denoise_profiles(noise + targets[None], DenoiseSettings(z_q=2.5, soft=False))
     assert out.shape == (50, n) and out.dtype == np.float32
     on = np.zeros(n, bool)
     for c in (500, 1500, 2500, 3500):
@@ -100,8 +101,8 @@ def test_second_peak_is_a_rival_alignment_not_the_main_lobe_shoulder():
 def test_soft_threshold_subtracts_the_threshold():
     rng = np.random.default_rng(4)
     x = (rng.standard_normal((4, 2000)) * 0.05 + 0.3 + pulses(2000, [400, 1200]) * 0.8)[:, :]
-    hard = denoise_profiles(x, z_q=1.0)
-    soft = denoise_profiles(x, z_q=1.0, soft=True)
+    hard = denoise_profiles(x, DenoiseSettings(z_q=1.0, soft=False))
+    soft = denoise_profiles(x, DenoiseSettings(z_q=1.0, soft=True))
     on = hard > 0
     assert np.all(soft[~on] == 0) and np.all(soft[on] >= 0)
     # Where kept, the soft value is the hard value minus the row's (constant) threshold.

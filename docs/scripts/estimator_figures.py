@@ -112,7 +112,7 @@ def doppler_figure(out: Path) -> Path:
         (axes[0], s, "synthetic: 12 m/s with a chase car and oncoming traffic", v),
         (axes[1], real, "real Boreas scan (stationary)", np.zeros(2)),
     ):
-        m = radial_velocities(scan, cfg.radial_settings())
+        m = radial_velocities(scan, cfg.radial)
         fit = scan_velocity(scan, cfg)
         inl = fit.weights > 0.5
         az = np.rad2deg(m.azimuth)

@@ -28,7 +28,7 @@ term keeps a very sharp Gaussian from falling between bins.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -57,14 +57,16 @@ __all__ = ["DopplerConfig", "DopplerEstimator", "scan_velocity"]
 class DopplerConfig:
     """Configuration of the ``doppler`` estimator.
 
+    Nested settings are overridden by name: ``create_estimator("doppler",
+    radial={"min_peak": 0.4})``, ``{"fit": {"seed": 1}}`` in a JSON pipeline config, or
+    dotted keys (``"radial.denoise.z_q": 2.5``); see
+    :func:`fusionodom.core.options.resolve_config`.
+
     Attributes:
-        min_range_m, max_range_m: range window of the profiles (m).
-        sigma_bins, z_q, soft_threshold: Cen-2018 denoising parameters (soft 1 σ
-            threshold by default; Lisus et al. use a hard 2.5 σ).
-        max_speed_m_s: |u| limit (m/s).
-        min_peak, max_ambiguity: correlation peak acceptance.
-        ransac_iterations, ransac_threshold_m_s, cauchy_scale_m_s, irls_iterations,
-        min_measurements, max_condition, correlation_factor, seed: the robust fit
+        radial: how radial velocities are measured
+            (:class:`~fusionodom.estimators.velocity.RadialSettings`: range window,
+            denoising, peak acceptance).
+        fit: the robust body-velocity fit
             (:class:`~fusionodom.estimators.velocity.FitSettings`).
         accel_std_m_s2: acceleration allowance when only one scan's velocity is usable.
         tx_support_m, ty_support_m: ``(low, high)`` of the output grids (m).
@@ -73,22 +75,8 @@ class DopplerConfig:
         cache_size: number of scans whose velocity is kept.
     """
 
-    min_range_m: float = 4.0
-    max_range_m: float = 200.0
-    sigma_bins: float = 15.0
-    z_q: float = 1.0
-    soft_threshold: bool = True
-    max_speed_m_s: float = 30.0
-    min_peak: float = 0.3
-    max_ambiguity: float = 0.9
-    ransac_iterations: int = 100
-    ransac_threshold_m_s: float = 1.0
-    cauchy_scale_m_s: float = 0.8
-    irls_iterations: int = 10
-    min_measurements: int = 20
-    max_condition: float = 1e4
-    correlation_factor: float = 2.0
-    seed: int = 0
+    radial: RadialSettings = field(default_factory=RadialSettings)
+    fit: FitSettings = field(default_factory=FitSettings)
     accel_std_m_s2: float = 2.0
     tx_support_m: tuple[float, float] = (-1.0, 5.0)
     ty_support_m: tuple[float, float] = (-1.0, 1.0)
@@ -98,6 +86,12 @@ class DopplerConfig:
     cache_size: int = 4
 
     def __post_init__(self) -> None:
+        for name, cls in (("radial", RadialSettings), ("fit", FitSettings)):
+            if not isinstance(getattr(self, name), cls):
+                raise ConfigError(
+                    f"doppler option {name} must be a {cls.__name__} (or a mapping of its "
+                    f"fields), got {getattr(self, name)!r}"
+                )
         for name in ("tx_support_m", "ty_support_m"):
             lo, hi = getattr(self, name)
             if not hi > lo:
@@ -111,34 +105,6 @@ class DopplerConfig:
             )
         if not self.accel_std_m_s2 >= 0:
             raise ConfigError(f"accel_std_m_s2 must be >= 0, got {self.accel_std_m_s2}")
-        self.radial_settings()
-        self.fit_settings()
-
-    def radial_settings(self) -> RadialSettings:
-        """The radial-velocity measurement settings."""
-        return RadialSettings(
-            min_range_m=self.min_range_m,
-            max_range_m=self.max_range_m,
-            sigma_bins=self.sigma_bins,
-            z_q=self.z_q,
-            soft_threshold=self.soft_threshold,
-            max_speed_m_s=self.max_speed_m_s,
-            min_peak=self.min_peak,
-            max_ambiguity=self.max_ambiguity,
-        )
-
-    def fit_settings(self) -> FitSettings:
-        """The robust-fit settings."""
-        return FitSettings(
-            ransac_iterations=self.ransac_iterations,
-            ransac_threshold_m_s=self.ransac_threshold_m_s,
-            cauchy_scale_m_s=self.cauchy_scale_m_s,
-            irls_iterations=self.irls_iterations,
-            min_measurements=self.min_measurements,
-            max_condition=self.max_condition,
-            correlation_factor=self.correlation_factor,
-            seed=self.seed,
-        )
 
 
 def scan_velocity(scan: RadarScan, config: DopplerConfig) -> VelocityFit:
@@ -156,8 +122,8 @@ def scan_velocity(scan: RadarScan, config: DopplerConfig) -> VelocityFit:
             f"scan {scan.timestamp} has no up/down modulation (chirp is 'none' or unknown); "
             "set chirp in radar_config.json if the sensor alternates",
         )
-    meas = radial_velocities(scan, config.radial_settings())
-    return fit_body_velocity(meas.azimuth, meas.u, meas.time_us, config.fit_settings())
+    meas = radial_velocities(scan, config.radial)
+    return fit_body_velocity(meas.azimuth, meas.u, meas.time_us, config.fit)
 
 
 @register_estimator("doppler")

@@ -19,8 +19,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.fft import next_fast_len
 
 from fusionodom.core import RadarScan
+from fusionodom.errors import ConfigError
 
 __all__ = [
+    "CHIRP_DETECTION_DENOISE",
+    "DenoiseSettings",
     "denoise_profiles",
     "denoise_profiles_tensor",
     "pair_shifts",
@@ -29,6 +32,36 @@ __all__ = [
     "ZigzagDetection",
     "detect_chirp",
 ]
+
+
+@dataclass(frozen=True, kw_only=True)
+class DenoiseSettings:
+    """Cen-2018-style denoising of range profiles (:func:`denoise_profiles`).
+
+    Attributes:
+        sigma_bins: σ of the smooth floor removed from each row (bins).
+        z_q: threshold in noise standard deviations above the floor.
+        soft: subtract the threshold (``max(q − z_q σ, 0)``) instead of cutting at it.
+            The default (soft, 1 σ) keeps more of speckled returns than Lisus et al.'s
+            hard 2.5 σ: on simulated RDD-like logs and the real Boreas scan it lowered
+            the Doppler velocity error (``docs/estimators.md``).
+    """
+
+    sigma_bins: float = 15.0
+    z_q: float = 1.0
+    soft: bool = True
+
+    def __post_init__(self) -> None:
+        if not (self.sigma_bins > 0 and self.z_q >= 0):
+            raise ConfigError(
+                "denoise sigma_bins must be positive and z_q non-negative, got "
+                f"sigma_bins={self.sigma_bins!r}, z_q={self.z_q!r}"
+            )
+
+
+#: Denoising for :func:`detect_chirp`: Lisus et al.'s hard 2.5 σ, which keeps only clear
+#: reflectors, so the parity test sees few but unambiguous correlation peaks.
+CHIRP_DETECTION_DENOISE = DenoiseSettings(z_q=2.5, soft=False)
 
 
 def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
@@ -60,37 +93,37 @@ def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
 
 
 def denoise_profiles_tensor(
-    x: torch.Tensor, sigma_bins: float = 15.0, z_q: float = 2.5, soft: bool = False
+    x: torch.Tensor, settings: DenoiseSettings | None = None
 ) -> torch.Tensor:
     """Cen-2018-style denoising of ``(A, B)`` float rows (torch; see :func:`denoise_profiles`)."""
-    hp = x - _floor(x, sigma_bins)
+    cfg = settings or DenoiseSettings()
+    hp = x - _floor(x, cfg.sigma_bins)
     # Noise σ from the values below the floor: targets only add power, so the lower half
     # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
     sigma = hp.clamp(max=0.0).square().mean(-1, keepdim=True).mul(2.0).sqrt()
-    thr = z_q * sigma.clamp_min(1e-6)
-    if soft:
+    thr = cfg.z_q * sigma.clamp_min(1e-6)
+    if cfg.soft:
         return (hp - thr).clamp_min_(0.0)
     return hp.masked_fill_(hp <= thr, 0.0)
 
 
 def denoise_profiles(
-    power: NDArray[np.floating], sigma_bins: float = 15.0, z_q: float = 2.5, soft: bool = False
+    power: NDArray[np.floating], settings: DenoiseSettings | None = None
 ) -> NDArray[np.float32]:
     """Cen-2018-style denoising of polar rows.
 
     Removes each row's slowly varying floor (a Gaussian-smoothed copy, ``sigma_bins``),
     then keeps only what stands more than ``z_q`` noise standard deviations above it
     (σ estimated from the values below the floor), so cross-correlation sees the
-    reflectors rather than the noise floor. With ``soft`` the threshold is subtracted
+    reflectors rather than the noise floor (``settings``: :class:`DenoiseSettings`,
+    defaults when ``None``). With ``soft`` the threshold is subtracted
     (``max(q − z_q σ, 0)``, a soft threshold) instead of cutting at it: the profile
     stays continuous, which matters for speckled returns whose peaks straddle the
     threshold.
     """
     x = torch.from_numpy(np.ascontiguousarray(power, dtype=np.float32))
     squeeze = x.ndim == 1
-    out = denoise_profiles_tensor(
-        x[None] if squeeze else x.reshape(-1, x.shape[-1]), sigma_bins, z_q, soft
-    )
+    out = denoise_profiles_tensor(x[None] if squeeze else x.reshape(-1, x.shape[-1]), settings)
     out = out[0] if squeeze else out.reshape(x.shape)
     return out.numpy()
 
@@ -199,7 +232,7 @@ def neighbour_shifts(
     lo = max(0, int((min_range_m - scan.range_offset_m) / scan.bin_size_m))
     hi = min(scan.num_bins, int((max_range_m - scan.range_offset_m) / scan.bin_size_m))
     prof = (
-        denoise_profiles(scan.power_float[:, lo:hi])
+        denoise_profiles(scan.power_float[:, lo:hi], CHIRP_DETECTION_DENOISE)
         if hi > lo + 8
         else np.zeros((scan.num_azimuths, 8), np.float32)
     )

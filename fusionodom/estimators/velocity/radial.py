@@ -28,7 +28,7 @@ logs it doubled the error, so it is not done.)
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import torch
@@ -36,7 +36,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
 from fusionodom.errors import ConfigError
-from fusionodom.radar.zigzag import denoise_profiles_tensor, row_pair_shifts
+from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles_tensor, row_pair_shifts
 
 __all__ = ["RadialSettings", "RadialMeasurements", "radial_velocities", "neighbour_pairs"]
 
@@ -47,10 +47,9 @@ class RadialSettings:
 
     Attributes:
         min_range_m, max_range_m: range window of the profiles (m).
-        sigma_bins, z_q, soft_threshold: Cen-2018 denoising (floor σ in bins, threshold
-            in noise σ, soft or hard threshold). The defaults (soft, 1 σ) keep more of
-            speckled returns than Lisus et al.'s hard 2.5 σ: on simulated RDD-like logs
-            and the real Boreas scan this lowered the velocity error (docs/estimators.md).
+        denoise: Cen-2018 denoising of the profiles
+            (:class:`~fusionodom.radar.zigzag.DenoiseSettings`: floor σ in bins,
+            threshold in noise σ, soft or hard threshold).
         max_speed_m_s: largest |u| searched and kept (m/s).
         min_peak: smallest normalised correlation peak accepted.
         max_ambiguity: largest ratio second peak / peak accepted.
@@ -58,9 +57,7 @@ class RadialSettings:
 
     min_range_m: float = 4.0
     max_range_m: float = 200.0
-    sigma_bins: float = 15.0
-    z_q: float = 1.0
-    soft_threshold: bool = True
+    denoise: DenoiseSettings = field(default_factory=DenoiseSettings)
     max_speed_m_s: float = 30.0
     min_peak: float = 0.3
     max_ambiguity: float = 0.9
@@ -76,8 +73,6 @@ class RadialSettings:
             raise ConfigError(f"min_peak must be in [0, 1), got {self.min_peak}")
         if not 0 < self.max_ambiguity <= 1:
             raise ConfigError(f"max_ambiguity must be in (0, 1], got {self.max_ambiguity}")
-        if not (self.sigma_bins > 0 and self.z_q >= 0):
-            raise ConfigError("sigma_bins must be positive and z_q non-negative")
 
 
 @dataclass(frozen=True, eq=False)
@@ -148,7 +143,7 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     first = np.minimum(up, down)
     r0, r1 = int(first.min()), int(first.max()) + 2
     x = torch.from_numpy(np.ascontiguousarray(scan.power[r0:r1, lo:hi])).to(torch.float32)
-    prof = denoise_profiles_tensor(x, settings.sigma_bins, settings.z_q, settings.soft_threshold)
+    prof = denoise_profiles_tensor(x, settings.denoise)
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
     shift = np.where(first == up, shift, -shift)
     u = -shift * scan.bin_size_m / gain
