@@ -35,8 +35,12 @@ def plain_weights(c_s, c_d, tau_w):
 VOLUME = ScoreGrid2D([0.0, 1.0, 2.0], [-0.5, 0.5], [[1.0, 2.0], [5.0, 3.0], [0.0, 4.0]])
 TX_SUPPORT = [0.0, 0.5, 1.0, 1.5, 2.0]
 LX = [0.0, 1.0, 3.0, 1.0, 0.0]
-# C_x = max over y = [2, 5, 4] at t_x = 0, 1, 2; linear interpolation onto TX_SUPPORT:
-C_X = [2.0, 3.5, 5.0, 4.5, 4.0]
+# C_x = max over y = [2, 5, 4] at t_x = 0, 1, 2. The paper's Eq. 4 resizes its 3 bins to
+# the 5 of l_x: output bin j reads input position (j + 0.5)·3/5 − 0.5 = −0.2, 0.4, 1, 1.6,
+# 2.2 (clamped at the ends): 2, 2 + 0.4·3, 5, 5 − 0.6·1, 4.
+C_X = [2.0, 3.2, 5.0, 4.4, 4.0]
+# resample="metric": linear interpolation in metres onto TX_SUPPORT's values.
+C_X_METRIC = [2.0, 3.5, 5.0, 4.5, 4.0]
 
 COV_S = np.array([[0.04, 0.01, 0.001], [0.01, 0.09, 0.0], [0.001, 0.0, 1e-4]])
 COV_D = np.array([[0.02, 0.005, 0.0], [0.005, 0.03, 0.0], [0.0, 0.0, UNOBSERVED_VARIANCE]])
@@ -72,19 +76,42 @@ def test_weights_match_hand_computation(tau_w):
     assert out.mean[1] == 0.2 and out.mean[2] == 0.03
 
 
+def test_metric_resampling_reads_the_volume_in_metres():
+    c_s = plain_max_softmax(plain_standardise(C_X_METRIC), 1.0)
+    out = SoftmaxFuser(resample="metric", tau_w=0.05).update(
+        {"correlative": scan(), "doppler": velocity()}, 0.25
+    )
+    assert out.info["c_S"] == pytest.approx(c_s, rel=1e-12)
+    assert out.info["c_correlative"] == out.info["c_S"]
+    assert out.info["w_doppler"] == out.info["w_D"]
+
+
+def test_paper_resize_matches_torch_linear_interpolation():
+    import torch
+
+    from fusionodom.core import resize_linear
+
+    v = np.array([0.3, 2.0, -1.0, 4.0, 0.5, 0.0, 1.5])
+    for bins in (3, 7, 20, 127):
+        ref = torch.nn.functional.interpolate(
+            torch.tensor(v)[None, None], size=bins, mode="linear", align_corners=False
+        )[0, 0].numpy()
+        np.testing.assert_allclose(resize_linear(v, bins), ref, rtol=1e-12, atol=1e-12)
+
+
 def test_hand_numbers_are_what_they_claim():
-    # Spelled out once so the expectation itself is checked: C_x has mean 3.8 and
-    # population variance 1.06; l_x has mean 1 and variance 1.2.
+    # Spelled out once so the expectation itself is checked: C_x has mean 3.72 and
+    # population variance 1.0816; l_x has mean 1 and variance 1.2.
     z = plain_standardise(C_X)
-    assert z[2] == pytest.approx(1.2 / math.sqrt(1.06))
+    assert z[2] == pytest.approx(1.28 / math.sqrt(1.0816))
     zl = plain_standardise(LX)
     assert zl[2] == pytest.approx(2.0 / math.sqrt(1.2))
-    # By hand: e^z = 0.174, 0.747, 3.207, 1.974, 1.214 → c_S = 3.207 / 7.316 = 0.4384;
+    # By hand: e^z = 0.191, 0.607, 3.424, 1.923, 1.309 → c_S = 3.424 / 7.453 = 0.4594;
     # e^(z_l/1.2) = 0.467, 1, 4.579, 1, 0.467 → c_D = 4.579 / 7.513 = 0.6094. So the
     # Doppler estimate is the more confident one and, with τ_w = 1e-4, takes all weight.
     c_s = plain_max_softmax(z, 1.0)
     c_d = plain_max_softmax(zl, 1.2)
-    assert c_s == pytest.approx(0.4384, abs=1e-4) and c_d == pytest.approx(0.6094, abs=1e-4)
+    assert c_s == pytest.approx(0.4594, abs=1e-4) and c_d == pytest.approx(0.6094, abs=1e-4)
     out = SoftmaxFuser().update({"correlative": scan(), "doppler": velocity()}, 0.25)
     assert out.info["w_D"] == pytest.approx(1.0) and out.mean[0] == pytest.approx(0.9)
 
@@ -131,8 +158,9 @@ def test_fuse_ty_uses_max_over_x_and_the_ty_logits():
     out = SoftmaxFuser(fuse_ty=True, tau_w=0.05).update(
         {"correlative": scan(), "doppler": velocity(ty_logits=ly)}, 0.25
     )
-    # C_y = max over x = [5, 4] at t_y = −0.5, 0.5; on {−1, −0.5, 0, 0.5, 1} clamped/interp:
-    c_y = [5.0, 5.0, 4.5, 4.0, 4.0]
+    # C_y = max over x = [5, 4]; resized to 5 bins it reads positions −0.3, 0.1, 0.5, 0.9,
+    # 1.3 (clamped):
+    c_y = [5.0, 4.9, 4.5, 4.1, 4.0]
     c_s = plain_max_softmax(plain_standardise(c_y), 1.0)
     c_d = plain_max_softmax(plain_standardise(ly), 1.2)
     w_s, w_d = plain_weights(c_s, c_d, 0.05)

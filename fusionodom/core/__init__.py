@@ -6,6 +6,7 @@ from fusionodom.core.grids import (
     ScoreGrid2D,
     gaussian_grid,
     grid_moments,
+    resize_linear,
     softmax,
 )
 from fusionodom.core.scan import RadarScan
@@ -18,5 +19,6 @@ __all__ = [
     "gaussian_grid",
     "grid_moments",
     "invalid_estimate",
+    "resize_linear",
     "softmax",
 ]

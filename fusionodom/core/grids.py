@@ -14,7 +14,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.errors import ConfigError
 
-__all__ = ["ScoreGrid1D", "ScoreGrid2D", "softmax", "grid_moments", "gaussian_grid"]
+__all__ = [
+    "ScoreGrid1D",
+    "ScoreGrid2D",
+    "softmax",
+    "grid_moments",
+    "gaussian_grid",
+    "resize_linear",
+]
 
 
 def softmax(x: ArrayLike, temperature: float = 1.0, axis: int = -1) -> NDArray[np.float64]:
@@ -25,6 +32,21 @@ def softmax(x: ArrayLike, temperature: float = 1.0, axis: int = -1) -> NDArray[n
     z = z - np.max(z, axis=axis, keepdims=True)
     e = np.exp(z)
     return e / np.sum(e, axis=axis, keepdims=True)
+
+
+def resize_linear(values: ArrayLike, bins: int) -> NDArray[np.float64]:
+    """Resize a 1-D array to ``bins`` samples by linear interpolation of its *indices*.
+
+    Pixel-centre alignment, as image resizing does it (OpenCV's ``INTER_LINEAR``,
+    ``torch.nn.functional.interpolate(mode="linear", align_corners=False)``): output
+    sample ``j`` reads input position ``(j + 0.5) · n / bins − 0.5``, clamped to the ends.
+    What the values stand for (metres, radians) plays no part.
+    """
+    v = np.asarray(values, dtype=np.float64).reshape(-1)
+    if v.size == 0 or int(bins) < 1:
+        raise ConfigError(f"cannot resize {v.size} values to {bins} bins")
+    pos = (np.arange(int(bins)) + 0.5) * (v.size / int(bins)) - 0.5
+    return np.interp(np.clip(pos, 0.0, v.size - 1.0), np.arange(v.size), v)
 
 
 def _check_support(support: NDArray[np.float64], name: str) -> None:

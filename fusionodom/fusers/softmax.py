@@ -1,17 +1,31 @@
 """``softmax``: the paper's complementary filter on the forward translation.
 
-Rennie et al., Sec. "Estimation fusion": from the scan matcher's correlation volume
-``C_xy`` take the max over t_y and interpolate linearly onto the ``b`` bins of the
-velocity estimator's t_x support, giving ``C_x``; normalise ``C_x`` and the velocity
-estimator's t_x logits ``l_x`` to zero mean and unit variance; the confidences are
+Rennie et al., Sec. "Estimation fusion", line by line as :meth:`SoftmaxFuser.update`
+computes it (S: the scan matcher, D: the velocity estimator, e.g. ``doppler`` or
+``dave``, any estimator whose estimate carries t_x logits ``grids["tx"]``):
 
-    c_S = max softmax(C_x / τ_S),    c_D = max softmax(l_x / τ_D),
+1. ``C_x = max_{t_y} C_xy``: the scan matcher's correlation volume reduced over t_y,
+   all ``n`` of its t_x bins (:func:`scan_matcher_profile`);
+2. Eq. 4: ``C_x`` resized to the ``b`` bins of D's t_x logits ``l_x`` (bilinear, i.e.
+   linear in the bin index, pixel-centre aligned: :func:`~fusionodom.core.resize_linear`),
+   then both standardised to zero mean and unit variance (:func:`standardise`);
+3. the confidences ``c_S = max softmax(C_x / τ_S)``, ``c_D = max softmax(l_x / τ_D)``
+   (:func:`confidence`);
+4. ``[w_S, w_D] = softmax([c_S, c_D] / τ_w)`` (:func:`complementary_weights`);
+5. ``t_x = w_S t_x,S + w_D t_x,D`` with the two estimates' means; t_y and θ are S's.
 
-the weights ``[w_S, w_D] = softmax([c_S, c_D] / τ_w)`` and the fused forward
-translation ``t_x = w_S t_x,S + w_D t_x,D``, with ``t_x,S`` and ``t_x,D`` the two
-estimates' means. t_y and θ come from the scan matcher (``fuse_ty`` applies the same
-rule to t_y, with ``C_y = max over t_x of C_xy`` and the velocity estimator's t_y
-logits: the extension the paper mentions but does not use).
+Resampling (``resample``): ``"paper"`` (default) is step 2 as written: the whole
+volume's ``n`` bins (±8 m at 0.5 m for the default correlative estimator, 33 bins)
+become ``b`` bins whatever their metric span. A sharp matcher peak stays a few bins
+wide, so on the simulated campus c_S is ~0.5 and the matcher wins a good share of the
+frames, while the tunnel's flat ridge gives c_S ~0.03 and Doppler takes over
+(``docs/results.md``). ``"metric"`` (an extension) instead interpolates ``C_x`` *in
+metres* onto D's support values ([−1, 5] m): physically aligned, but it upsamples the
+0.5 m bins ~10×, the peak spreads over ~20 bins, c_S stays below ~0.05 and Doppler
+takes all weight in every frame, campus included.
+
+``fuse_ty`` applies the same rule to t_y, with ``C_y = max over t_x of C_xy`` and D's
+t_y logits: the extension the paper mentions but does not use.
 
 Covariance (not in the paper): the covariance of the weighted sum of two independent
 estimates, ``A Σ_S Aᵀ + B Σ_D Bᵀ`` with ``A = diag(w_S, 1, 1)``, ``B = diag(w_D, 0, 0)``,
@@ -45,11 +59,13 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, invalid_estimate
 from fusionodom.core import softmax as softmax_fn
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
+from fusionodom.core.grids import resize_linear
 from fusionodom.errors import ConfigError
 from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
 __all__ = [
+    "RESAMPLE_MODES",
     "VELOCITY_INPUTS",
     "SoftmaxConfig",
     "SoftmaxFuser",
@@ -63,16 +79,22 @@ __all__ = [
 #: What the velocity estimator's grid is standardised as: its logits (paper) or softmax.
 VELOCITY_INPUTS = ("logits", "probabilities")
 
+#: How ``C_x`` is brought onto the velocity estimator's bins (module docstring).
+RESAMPLE_MODES = ("paper", "metric")
+
 
 @dataclass(frozen=True, kw_only=True)
 class SoftmaxConfig:
     """Options of the ``softmax`` fuser.
 
     Attributes:
-        scan_matcher: estimator name whose estimate carries the volume ``C_xy``
+        scan_matcher: estimator name ('S') whose estimate carries the volume ``C_xy``
             (``grids["txy"]``) and provides t_y and θ.
-        velocity: estimator name whose estimate carries the t_x logits ``l_x``
-            (``grids["tx"]``, and ``grids["ty"]`` for ``fuse_ty``).
+        velocity: estimator name ('D') whose estimate carries the t_x logits ``l_x``
+            (``grids["tx"]``, and ``grids["ty"]`` for ``fuse_ty``): ``doppler`` or a
+            learned estimator such as ``dave``.
+        resample: ``"paper"`` (Eq. 4: resize ``C_x``'s bins to ``b``) or ``"metric"``
+            (interpolate it in metres onto D's support); see the module docstring.
         tau_s: temperature τ_S of the scan matcher's confidence (paper: 1).
         tau_d: temperature τ_D of the velocity estimator's confidence (paper: 1.2).
         tau_w: temperature τ_w of the weights (paper: 1e-4, nearly a hard switch).
@@ -94,8 +116,14 @@ class SoftmaxConfig:
     tx_support: tuple[float, float, int] = (-1.0, 5.0, 127)
     ty_support: tuple[float, float, int] = (-1.0, 1.0, 127)
     velocity_input: str = "logits"
+    resample: str = "paper"
 
     def __post_init__(self) -> None:
+        if self.resample not in RESAMPLE_MODES:
+            raise ConfigError(
+                f"softmax fuser option resample must be one of {RESAMPLE_MODES}, "
+                f"got {self.resample!r}"
+            )
         if self.velocity_input not in VELOCITY_INPUTS:
             raise ConfigError(
                 f"softmax fuser option velocity_input must be one of {VELOCITY_INPUTS}, "
@@ -141,14 +169,21 @@ def complementary_weights(c_s: float, c_d: float, tau_w: float) -> tuple[float, 
     return float(w[0]), float(w[1])
 
 
-def scan_matcher_profile(volume: ScoreGrid2D, support: ArrayLike, axis: str = "tx") -> ScoreGrid1D:
-    """``C_x`` (``axis="tx"``: max over t_y) or ``C_y`` (max over t_x) on ``support``.
+def scan_matcher_profile(
+    volume: ScoreGrid2D, support: ArrayLike, axis: str = "tx", resample: str = "paper"
+) -> ScoreGrid1D:
+    """``C_x`` (``axis="tx"``: max over t_y) or ``C_y`` (max over t_x) on ``support``'s bins.
 
-    Linear interpolation of the reduced profile onto the other estimator's support
-    values (m), clamped to the end values outside the volume's range.
+    ``resample="paper"``: the reduced profile's bins resized to ``len(support)`` bins
+    (Eq. 4; the values are then labelled with ``support``, which they only stand for).
+    ``"metric"``: linear interpolation onto the support values (m), clamped to the end
+    values outside the volume's range.
     """
     reduced = volume.max_over_y() if axis == "tx" else volume.max_over_x()
-    return reduced.resample(support)
+    s = np.asarray(support, dtype=np.float64)
+    if resample == "paper":
+        return ScoreGrid1D(s, resize_linear(reduced.logits, s.size))
+    return reduced.resample(s)
 
 
 @register_fuser("softmax")
@@ -182,7 +217,7 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
         a = np.diag([w_s, 1.0, 1.0])
         b = np.diag([w_d, 0.0, 0.0])
         mean = s.mean.copy()
-        mean[0] = w_s * s.mean[0] + w_d * d.mean[0]
+        mean[0] = w_s * s.mean[0] + w_d * d.mean[0]  # step 5: t_x = w_S t_x,S + w_D t_x,D
         spread = np.diag([w_s * w_d * (s.mean[0] - d.mean[0]) ** 2, 0.0, 0.0])
         if cfg.fuse_ty:
             w_sy, w_dy = self._weights(s, d, "ty", info)
@@ -200,7 +235,13 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
                 mean=s.mean,
                 cov=s.cov,
                 name=self.name,
-                info={"w_S": 1.0, "w_D": 0.0, "used": cfg.scan_matcher},
+                info={
+                    "w_S": 1.0,
+                    "w_D": 0.0,
+                    f"w_{cfg.scan_matcher}": 1.0,
+                    f"w_{cfg.velocity}": 0.0,
+                    "used": cfg.scan_matcher,
+                },
             )
         if d is not None:
             # Velocity only: its translation; θ is left to the pipeline's motion prior.
@@ -211,7 +252,13 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
                 mean=d.mean,
                 cov=cov,
                 name=self.name,
-                info={"w_S": 0.0, "w_D": 1.0, "used": cfg.velocity},
+                info={
+                    "w_S": 0.0,
+                    "w_D": 1.0,
+                    f"w_{cfg.scan_matcher}": 0.0,
+                    f"w_{cfg.velocity}": 1.0,
+                    "used": cfg.velocity,
+                },
             )
         return invalid_estimate(
             self.name,
@@ -235,7 +282,8 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
             info["grid_D" + suffix] = axis
         volume = s.grids.get("txy")
         if isinstance(volume, ScoreGrid2D):
-            profile = scan_matcher_profile(volume, logits.support, axis)
+            # Steps 1-2: C_x = max over t_y of C_xy, resized to D's b bins (Eq. 4).
+            profile = scan_matcher_profile(volume, logits.support, axis, cfg.resample)
             info["grid_S" + suffix] = "txy"
         else:
             g = gaussian_grid(float(s.mean[i]), float(s.cov[i, i]), logits.support)
@@ -244,10 +292,21 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
         scores_d = logits.logits
         if cfg.velocity_input == "probabilities":
             scores_d = softmax_fn(scores_d)
-        c_s = confidence(profile.logits, cfg.tau_s)
+        c_s = confidence(profile.logits, cfg.tau_s)  # steps 2-3: standardise, max softmax
         c_d = confidence(scores_d, cfg.tau_d)
-        w_s, w_d = complementary_weights(c_s, c_d, cfg.tau_w)
+        w_s, w_d = complementary_weights(c_s, c_d, cfg.tau_w)  # step 4
+        # The paper's symbols, and the same keyed by estimator (steps.csv's fuser_w_<name>).
+        sm, vel, tag = cfg.scan_matcher, cfg.velocity, "" if axis == "tx" else "_ty"
         info.update(
-            {f"c_S{suffix}": c_s, f"c_D{suffix}": c_d, f"w_S{suffix}": w_s, f"w_D{suffix}": w_d}
+            {
+                f"c_S{suffix}": c_s,
+                f"c_D{suffix}": c_d,
+                f"w_S{suffix}": w_s,
+                f"w_D{suffix}": w_d,
+                f"c_{sm}{tag}": c_s,
+                f"c_{vel}{tag}": c_d,
+                f"w_{sm}{tag}": w_s,
+                f"w_{vel}{tag}": w_d,
+            }
         )
         return w_s, w_d
