@@ -27,6 +27,7 @@ from fusionodom.io import RadarLog
 from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES
 from fusionodom.pipeline import Pipeline, PipelineConfig
 from fusionodom.pipeline.health import assess
+from fusionodom.pipeline.steps import StepRecorder
 from fusionodom.registry import list_estimators, list_fusers
 from fusionodom.viz.report import OUTPUT_FILES, write_report
 
@@ -39,15 +40,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "run",
         help="estimate odometry for one radar log",
         description=(
-            "Run estimators and a fuser over a radar log and write OUT_DIR/odometry.csv "
-            "(Oxford radar_odometry.csv columns, one row per consecutive scan pair), "
-            "OUT_DIR/metrics.json when the log has ground truth, OUT_DIR/run.json, and "
-            "plots (trajectory.png, forward_signal.png). The run ends with a summary line; a "
-            "degraded run (an estimator invalid for more than 20 % of frames, more than "
-            "20 % of frames coasted, unreadable scans, a chirp parity the data contradicts, "
-            'sensor defaults used) prints WARNING: lines and says "degraded": true in '
-            "run.json and metrics.json. Outputs are written beside OUT_DIR and renamed into "
-            "place at the end."
+            "Run estimators and a fuser over a radar log and write OUT_DIR/odometry.csv (Oxford "
+            "radar_odometry.csv columns, one row per consecutive scan pair), OUT_DIR/steps.csv "
+            "(per step: each estimator's mean and sigma, the fuser's weights and gate decisions),"
+            " OUT_DIR/metrics.json when the log has ground truth (KITTI errors and per-estimator "
+            "NEES), OUT_DIR/run.json, and plots (trajectory.png, forward_signal.png with the "
+            "fuser's weights underneath). The run ends with a summary line; a degraded run (an "
+            "estimator invalid for more than 20 % of frames, more than 20 % of frames coasted, "
+            "unreadable scans, a chirp parity the data contradicts, sensor defaults used) prints "
+            'WARNING: lines and says "degraded": true in run.json and metrics.json. Outputs are '
+            "written beside OUT_DIR and renamed into place at the end."
         ),
     )
     p.add_argument("log_dir", metavar="LOG_DIR", help="radar log directory (real or simulated)")
@@ -144,9 +146,12 @@ def _run(args: argparse.Namespace) -> int:
         print("fusionodom run: refused under --strict (chirp parity)", file=sys.stderr)
         return STRICT_EXIT
     print_warnings(before)
+    steps = StepRecorder(pipe.estimators)  # steps.csv: per-step estimates and fuser weights
     with output as tmp:
         t0 = time.perf_counter()
-        traj = pipe.run(log, progress=not args.no_progress, max_scans=args.max_scans)
+        traj = pipe.run(
+            log, progress=not args.no_progress, max_scans=args.max_scans, on_step=steps
+        )
         wall = time.perf_counter() - t0
         listed = len(log) if args.max_scans is None else min(args.max_scans, len(log))
         health = assess(traj, scans_listed=listed, extra_warnings=before)
@@ -159,6 +164,7 @@ def _run(args: argparse.Namespace) -> int:
             step=args.step,
             plots=not args.no_plots,
             health=health.to_dict(),
+            steps=steps,
         )
         write_exports(tmp, traj, exports)
     out = Path(args.out)

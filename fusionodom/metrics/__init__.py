@@ -7,6 +7,7 @@ Typical use::
     json.dump(m.to_dict(), f)   # translation_error_pct, rotation_error_deg_per_km, ...
 """
 
+from fusionodom.metrics.calibration import AxisCalibration, axis_calibration, calibration
 from fusionodom.metrics.frame_errors import (
     CATASTROPHIC_TX_M,
     EndPointDrift,
@@ -30,6 +31,9 @@ from fusionodom.metrics.odometry import (
 )
 
 __all__ = [
+    "AxisCalibration",
+    "axis_calibration",
+    "calibration",
     "CATASTROPHIC_TX_M",
     "DEFAULT_SEGMENT_LENGTHS_M",
     "METRICS_JSON_KEYS",

@@ -100,6 +100,12 @@ class OdometryMetrics:
         end_point_yaw_drift_deg: heading of the end-point error (°).
         rpe_translation_rmse_m: RMS per-frame translation error (m).
         rpe_rotation_rmse_deg: RMS per-frame rotation error (°).
+        step: a KITTI segment started every ``step`` frames (1: the Oxford group's and
+            the paper's evaluation; the KITTI devkit uses 10, pyboreas 4). Published
+            numbers are comparable only at the same step.
+        whole_trajectory: ``True`` when the KITTI numbers are the extension for short
+            logs (one segment over the whole path, normalised by its length), not the
+            standard segments.
         note: empty, or why the KITTI numbers are a fallback (short trajectory) or NaN.
 
     """
@@ -116,6 +122,8 @@ class OdometryMetrics:
     end_point_yaw_drift_deg: float
     rpe_translation_rmse_m: float
     rpe_rotation_rmse_deg: float
+    step: int = 1
+    whole_trajectory: bool = False
     note: str = ""
 
     def to_dict(self) -> dict[str, float | int | None]:
@@ -128,7 +136,7 @@ class OdometryMetrics:
         for k, v in asdict(self).items():
             if isinstance(v, tuple):
                 v = list(v)
-            elif not isinstance(v, str):
+            elif not isinstance(v, (str, bool)):
                 v = _json_number(v)
             out[k] = v
         return out
@@ -207,5 +215,7 @@ def _evaluate(
         end_point_yaw_drift_deg=float(np.degrees(drift.yaw_rad)),
         rpe_translation_rmse_m=fe.translation_rmse_m(),
         rpe_rotation_rmse_deg=float(np.degrees(fe.rotation_rmse_rad())),
+        step=cfg.step,
+        whole_trajectory=seg.whole_trajectory,
         note=note,
     )

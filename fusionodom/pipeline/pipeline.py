@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import logging
 import time
-from collections.abc import Generator, Iterable, Mapping
+from collections.abc import Callable, Generator, Iterable, Mapping
 from dataclasses import dataclass, field
 from itertools import islice
 from os import PathLike
@@ -32,6 +32,7 @@ from fusionodom.io import RadarLog
 from fusionodom.io.prefetch import prefetch
 from fusionodom.pipeline.config import PRIORS, PipelineConfig
 from fusionodom.pipeline.health import reason_key
+from fusionodom.pipeline.steps import step_row
 from fusionodom.pipeline.trajectory import Trajectory
 from fusionodom.registry import create_estimator, create_fuser
 
@@ -75,6 +76,15 @@ class PipelineStep:
     def coasted(self) -> bool:
         """Whether any component came from the motion prior."""
         return bool(self.filled)
+
+    @property
+    def diagnostics(self) -> dict[str, float]:
+        """This step's ``steps.csv`` row (:mod:`fusionodom.pipeline.steps`).
+
+        Each estimate's mean and σ and the fuser's ``fuser_<key>`` numbers; empty for
+        the first scan.
+        """
+        return step_row(self)
 
 
 class Pipeline:
@@ -242,6 +252,7 @@ class Pipeline:
         skip_corrupt: bool = True,
         max_scans: int | None = None,
         read_ahead: int = 2,
+        on_step: Callable[[PipelineStep], None] | None = None,
     ) -> Trajectory:
         """Run over a log (or any iterable of scans) and integrate the trajectory.
 
@@ -260,6 +271,8 @@ class Pipeline:
             read_ahead: scans of a log decoded ahead in a background thread while the
                 current one is processed (:func:`fusionodom.io.prefetch.prefetch`);
                 0 decodes in this thread.
+            on_step: called with every :class:`PipelineStep` (e.g. a
+                :class:`~fusionodom.pipeline.steps.StepRecorder` writing ``steps.csv``).
 
         """
         if max_scans is not None and not (isinstance(max_scans, int) and max_scans >= 1):
@@ -309,6 +322,8 @@ class Pipeline:
                     bridged.append(True)
                     continue
                 step = self.step(scan)
+                if on_step is not None:
+                    on_step(step)
                 ts.append(step.timestamp)
                 if step.previous_timestamp is None:
                     continue

@@ -59,8 +59,12 @@ def plot_forward_signal(
     ground_truth: NDArray[np.float64] | None = None,
     title: str = "Forward motion per frame",
     ylabel: str = "t_x (m per frame)",
+    weights: Mapping[str, NDArray[np.float64]] | None = None,
 ) -> Path:
     """Per-frame signal (e.g. t_x) of each method against ground truth.
+
+    With ``weights`` (estimator name → ``(N,)`` weight on t_x, e.g. the softmax fuser's
+    ``w_S``/``w_D`` from ``steps.csv``) a last panel shows who the fuser listened to.
 
     Args:
         path: PNG to write.
@@ -69,10 +73,19 @@ def plot_forward_signal(
         ground_truth: ``(N,)`` reference values, drawn in black.
         title: figure title.
         ylabel: label of each panel's y axis.
+        weights: optional per-estimator weights in [0, 1] for the bottom panel.
     """
-    n = len(signals)
+    n = len(signals) + (1 if weights else 0)
     fig, axes = plt.subplots(n, 1, figsize=(10, 2.2 * n + 0.6), sharex=True, squeeze=False)
-    for ax, (name, sig) in zip(axes[:, 0], signals.items(), strict=True):
+    if weights:
+        wax = axes[-1, 0]
+        for name, w in weights.items():
+            wax.plot(times_s, w, "-", lw=1.0, label=f"w {name}")
+        wax.set_ylim(-0.05, 1.05)
+        wax.set_ylabel("fuser weight on t_x", fontsize=8)
+        wax.grid(alpha=0.3)
+        wax.legend(loc="upper right", fontsize=8)
+    for ax, (name, sig) in zip(axes[: len(signals), 0], signals.items(), strict=True):
         if ground_truth is not None:
             ax.plot(times_s, ground_truth, "k-", lw=2.0, label="ground truth")
         ax.plot(times_s, sig, "-", lw=1.0, label=name)

@@ -12,12 +12,20 @@ import numpy as np
 from fusionodom.io import RadarLog
 from fusionodom.pipeline import PipelineConfig, Trajectory, ground_truth_trajectory
 from fusionodom.pipeline.evaluation import evaluate
+from fusionodom.pipeline.steps import StepRecorder
 from fusionodom.viz.plots import plot_forward_signal, plot_trajectories
 
 __all__ = ["OUTPUT_FILES", "RunReport", "write_report"]
 
 #: Files a run writes (a second run into the same directory needs --force).
-OUTPUT_FILES = ("odometry.csv", "metrics.json", "run.json", "trajectory.png", "forward_signal.png")
+OUTPUT_FILES = (
+    "odometry.csv",
+    "steps.csv",
+    "metrics.json",
+    "run.json",
+    "trajectory.png",
+    "forward_signal.png",
+)
 
 
 @dataclass(frozen=True)
@@ -43,8 +51,9 @@ def write_report(
     step: int = 1,
     plots: bool = True,
     health: Mapping[str, object] | None = None,
+    steps: StepRecorder | None = None,
 ) -> RunReport:
-    """Write odometry.csv, run.json, metrics.json (with ground truth) and the plots.
+    """Write odometry.csv, steps.csv, run.json, metrics.json (with ground truth), plots.
 
     ``health`` (:meth:`fusionodom.pipeline.health.RunHealth.to_dict`) goes into
     run.json, and its ``degraded`` flag and reasons into metrics.json, so a degraded
@@ -53,6 +62,8 @@ def write_report(
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     files = [trajectory.to_csv(out / "odometry.csv")]
+    if steps is not None:
+        files.append(steps.write(out / "steps.csv"))
     metrics = None
     gt = ground_truth_trajectory(log)
     if gt is not None and len(trajectory) >= 2:  # one scan has no pair to score
@@ -60,6 +71,8 @@ def write_report(
         if health is not None:
             metrics["degraded"] = health["degraded"]
             metrics["degraded_reasons"] = health["reasons"]
+        if steps is not None:
+            metrics["calibration"] = steps.calibration(gt)
         (out / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
         files.append(out / "metrics.json")
     run = {
@@ -85,9 +98,22 @@ def write_report(
                 trajectory.times_s[1:],
                 signals,
                 None if gt is None else _aligned_gt_tx(gt, trajectory),
+                weights=None if steps is None else _weights(steps, trajectory),
             )
         )
     return RunReport(metrics=metrics, files=tuple(files))
+
+
+def _weights(steps: StepRecorder, est: Trajectory) -> dict[str, np.ndarray] | None:
+    """The fuser's t_x weight per estimator on the trajectory's frames (softmax only)."""
+    by_ts = {int(r["destination_radar_timestamp"]): r for r in steps.rows}
+    out = {}
+    for n in steps.estimators:
+        key = f"fuser_w_{n}"
+        w = np.array([by_ts.get(int(t), {}).get(key, np.nan) for t in est.timestamps[1:]])
+        if np.isfinite(w).any():
+            out[n] = w
+    return out or None
 
 
 def _aligned_gt_tx(gt: Trajectory, est: Trajectory) -> np.ndarray:
