@@ -185,6 +185,8 @@ class DopplerEstimator:
             "theta": "unobserved: Doppler measures translation only (mean 0, variance "
             f"{UNOBSERVED_VARIANCE:g})",
             "theta_observed": False,
+            # (t_x, t_y) is v·dt integrated straight: a twist, not the chord of the arc.
+            "translation": "twist",
             "velocity_source": motion.source,
             "weight_current": motion.weight_current,
             "dt_s": motion.dt_s,

@@ -5,8 +5,14 @@ velocity) and process noise ``Q = diag(σ_ax², σ_ay², σ_α²) · dt``: white
 with spectral densities ``σ²`` makes the velocity a random walk. The initial state is
 zero with covariance ``UNOBSERVED_VARIANCE · I`` (no information).
 
-Each valid estimate is a measurement of the twist: its relative pose ``p`` becomes
-``z = log(p) / dt`` (exact SE(2) log). Its covariance is propagated to first order,
+Each valid estimate is a measurement of the twist. A relative pose ``p`` (a chord:
+scan matching) becomes ``z = log(p) / dt`` (exact SE(2) log). An estimate whose
+translation is already a twist ``ρ = v · dt`` (``info["translation"] == "twist"``: the
+Doppler velocity, :func:`~fusionodom.fusers.selection.is_twist`) is a direct linear
+measurement of the velocity, ``z = (ρ, θ) / dt`` and ``R = Σ / dt²``: taking ``log`` of
+it with the predicted θ would rotate a straight displacement that is not a chord and
+bias the lateral velocity by ``−ω ρ_x / 2`` (0.25 m/s at 10 m/s and 0.2 rad/s).
+A chord's covariance is propagated to first order,
 ``R = J_log Σ Jᵀ_log / dt²`` (``measurement_jacobian="first-order"``, default) or
 simply ``R = Σ / dt²`` (``"dt-scaling"``). Components the estimator cannot observe
 (variance ≥ ``UNOBSERVED_VARIANCE / 10``, e.g. θ from Doppler) are not measured: they
@@ -46,7 +52,7 @@ from fusionodom.fusers.configured import (
     accel_noise_option,
     estimator_names_option,
 )
-from fusionodom.fusers.selection import observed_mask, usable_estimates
+from fusionodom.fusers.selection import is_twist, observed_mask, usable_estimates
 from fusionodom.geometry import exp, exp_jacobian, log, log_jacobian
 from fusionodom.registry import register_fuser
 
@@ -142,6 +148,12 @@ def twist_measurement(
 
     """
     obs = observed_mask(estimate.cov)
+    if is_twist(estimate):
+        # A velocity times dt: measured directly, no log map (module docstring).
+        H = np.eye(3)[obs]
+        R = estimate.cov[np.ix_(obs, obs)] / dt**2
+        z = estimate.mean[obs] / dt
+        return TwistMeasurement(z=z.reshape(-1, 1), H=H, R=0.5 * (R + R.T), observed=obs)
     pose = np.where(obs, estimate.mean, predicted_pose)
     cov = np.where(np.outer(obs, obs), estimate.cov, 0.0)
     if jacobian == "first-order":

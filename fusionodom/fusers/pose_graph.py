@@ -1,18 +1,23 @@
 """``pose-graph``: a sliding-window GTSAM pose graph over the scan poses.
 
 One ``Pose2`` node ``X_k`` per scan (in a sequence-local world frame, ``X_0`` fixed at
-the identity by a tight prior). Per step, every valid estimate adds a
-``BetweenFactorPose2(X_{k-1}, X_k)`` with its mean and a noise model from its
-covariance, wrapped in a robust kernel (Cauchy by default, or Huber), so one wrong
-estimate is down-weighted instead of averaged in. The covariance is converted from the
-estimate's parameters ``(t_x, t_y, θ)`` to GTSAM's tangent space at the measurement
-(``Σ_ξ = Gᵀ Σ G``, ``G = blockdiag(R(θ), 1)``). A component an estimator cannot observe
-(variance ≥ ``UNOBSERVED_VARIANCE / 10``) gets variance :data:`WEAK_VARIANCE` and no
-correlation in its factor: very weak, but without the 1e6 that would make the system
-numerically singular. Which components are observed is tracked: an output component
-that no estimate observed in the current step (with smoothness: in any step since
-:meth:`reset`, as the smoothness factors carry the twist forward) is reported with
-variance ``UNOBSERVED_VARIANCE`` and no correlation.
+the identity by a tight prior). Per step, every valid estimate adds a factor on
+``X_{k-1}, X_k`` with a noise model from its covariance, wrapped in a robust kernel
+(Cauchy by default, or Huber), so one wrong estimate is down-weighted instead of
+averaged in. A relative-pose (chord) estimate adds a ``BetweenFactorPose2`` with its
+mean. An estimate whose translation is a twist ``ρ = v · dt`` (the Doppler velocity,
+:func:`~fusionodom.fusers.selection.is_twist`) adds a :func:`twist_factor` instead,
+error ``Log(X_{k-1}⁻¹ X_k) − (ρ, θ)`` on its observed components: the graph's own θ
+bends ``ρ`` into the chord ``V(θ) ρ``, where a between factor would read the straight
+displacement as the chord and pull the lateral motion by ``θ ρ_x / 2`` in turns. A
+chord's covariance is converted from the estimate's parameters ``(t_x, t_y, θ)`` to
+GTSAM's tangent space at the measurement (``Σ_ξ = Gᵀ Σ G``, ``G = blockdiag(R(θ), 1)``).
+A component an estimator cannot observe (variance ≥ ``UNOBSERVED_VARIANCE / 10``) gets
+variance :data:`WEAK_VARIANCE` and no correlation in its factor: very weak, but without
+the 1e6 that would make the system numerically singular. Which components are observed
+is tracked: an output component that no estimate observed in the current step (with
+smoothness: in any step since :meth:`reset`, as the smoothness factors carry the twist
+forward) is reported with variance ``UNOBSERVED_VARIANCE`` and no correlation.
 
 Constant-velocity smoothness (optional, on by default): a factor on ``X_{k-2}, X_{k-1},
 X_k`` with error ``log(X_{k-1}⁻¹ X_k) / dt_k − log(X_{k-2}⁻¹ X_{k-1}) / dt_{k-1}``, the
@@ -49,7 +54,7 @@ from fusionodom.fusers.configured import (
     accel_noise_option,
     estimator_names_option,
 )
-from fusionodom.fusers.selection import observed_mask, usable_estimates
+from fusionodom.fusers.selection import is_twist, observed_mask, usable_estimates
 from fusionodom.geometry import exp, log
 from fusionodom.registry import register_fuser
 
@@ -60,6 +65,8 @@ __all__ = [
     "WEAK_VARIANCE",
     "robust_noise",
     "smoothness_factor",
+    "twist_factor",
+    "robust_weight",
     "tangent_covariance",
     "parameter_covariance",
 ]
@@ -186,6 +193,49 @@ def smoothness_factor(
     return gtsam.CustomFactor(noise, gtsam.KeyVector(list(keys)), error)
 
 
+def twist_factor(
+    keys: tuple[int, int], twist: NDArray[np.float64], observed: NDArray[np.bool_], noise
+) -> gtsam.CustomFactor:
+    """Factor on two consecutive poses: ``Log(X_a⁻¹ X_b)`` minus a measured twist (module doc).
+
+    Args:
+        keys: ``(X_a, X_b)``.
+        twist: ``(3,)`` measured ``(ρ_x, ρ_y, θ)`` (m, m, rad) over the step.
+        observed: ``(3,)`` which components are measured (the error keeps those rows).
+        noise: noise model of the observed components.
+    """
+    rows = np.flatnonzero(observed)
+    target = np.asarray(twist, dtype=np.float64)[rows]
+
+    def error(this: gtsam.CustomFactor, values: gtsam.Values, jac: list | None) -> np.ndarray:
+        ka, kb = this.keys()
+        a, b = values.atPose2(ka), values.atPose2(kb)
+        if jac is None:
+            return gtsam.Pose2.Logmap(a.between(b))[rows] - target
+        ha, hb, lj = (np.zeros((3, 3), order="F") for _ in range(3))
+        d = a.between(b, ha, hb)
+        e = gtsam.Pose2.Logmap(d, lj)[rows] - target
+        jac[0] = (lj @ ha)[rows]
+        jac[1] = (lj @ hb)[rows]
+        return e
+
+    return gtsam.CustomFactor(noise, gtsam.KeyVector(list(keys)), error)
+
+
+def robust_weight(whitened_residual: float, kernel: str, k: float | None) -> float:
+    """The weight the robust kernel gives a factor at a whitened residual (1 = full).
+
+    Cauchy ``1 / (1 + (r / k)²)``, Huber ``min(1, k / r)``, none 1.
+    """
+    if kernel == "none":
+        return 1.0
+    thr = ROBUST_KERNELS[kernel] if k is None else k
+    r = abs(float(whitened_residual))
+    if kernel == "cauchy":
+        return 1.0 / (1.0 + (r / thr) ** 2)
+    return 1.0 if r <= thr else thr / r
+
+
 def _pose(p: gtsam.Pose2) -> NDArray[np.float64]:
     return np.array([p.x(), p.y(), p.theta()])
 
@@ -266,6 +316,11 @@ class PoseGraphFuser(ConfiguredFuser[PoseGraphConfig]):
         for e in usable.values():
             obs = observed_mask(e.cov)
             observed |= obs
+            if is_twist(e):
+                sub = e.cov[np.ix_(obs, obs)]
+                noise = robust_noise(sub, cfg.robust_kernel, cfg.robust_k)
+                graph.add(twist_factor((X(k - 1), X(k)), e.mean, obs, noise))
+                continue
             weak = np.diag(np.where(obs, 0.0, WEAK_VARIANCE))
             cov = np.where(np.outer(obs, obs), e.cov, 0.0) + weak
             noise = robust_noise(tangent_covariance(e.mean, cov), cfg.robust_kernel, cfg.robust_k)
@@ -310,9 +365,15 @@ class PoseGraphFuser(ConfiguredFuser[PoseGraphConfig]):
         for name, e in usable.items():
             # Whitened residual of each estimate at the solution: large = down-weighted.
             obs = observed_mask(e.cov)
-            r = gtsam.Pose2.Logmap(gtsam.Pose2(*e.mean).between(rel))[obs]
-            sigma = tangent_covariance(e.mean, e.cov)[np.ix_(obs, obs)]
-            info[f"residual_{name}"] = float(np.sqrt(r @ np.linalg.solve(sigma, r)))
+            if is_twist(e):
+                r = (gtsam.Pose2.Logmap(rel) - np.asarray(e.mean))[obs]
+                sigma = e.cov[np.ix_(obs, obs)]
+            else:
+                r = gtsam.Pose2.Logmap(gtsam.Pose2(*e.mean).between(rel))[obs]
+                sigma = tangent_covariance(e.mean, e.cov)[np.ix_(obs, obs)]
+            res = float(np.sqrt(r @ np.linalg.solve(sigma, r)))
+            info[f"residual_{name}"] = res
+            info[f"weight_{name}"] = robust_weight(res, cfg.robust_kernel, cfg.robust_k)
         return Estimate(mean=mean, cov=cov, name=self.name, info=info)
 
     def _initial_guess(self, usable: Mapping[str, Estimate], dt: float) -> NDArray[np.float64]:

@@ -1,4 +1,12 @@
-"""Which estimates a fuser may use, and which of their components are observed."""
+"""Which estimates a fuser may use, which components they observe, chord or twist.
+
+A *chord* is the relative pose's translation, the straight segment from one scan to
+the next (what a scan matcher measures). A *twist* translation is ``ρ = v · dt``, a
+body velocity times the interval, integrated without turning (what a Doppler
+velocity estimator measures): on an arc of angle θ the chord is ``V(θ) ρ``
+(:func:`fusionodom.geometry.exp`), not ``ρ``. An estimator declares the latter with
+``info["translation"] = "twist"``; fusers must then not treat it as a chord.
+"""
 
 from __future__ import annotations
 
@@ -10,7 +18,15 @@ from numpy.typing import ArrayLike, NDArray
 from fusionodom.core import Estimate
 from fusionodom.core.estimate import UNOBSERVED_THRESHOLD
 
-__all__ = ["UNOBSERVED_THRESHOLD", "observed_mask", "usable_estimates"]
+__all__ = ["TWIST", "UNOBSERVED_THRESHOLD", "is_twist", "observed_mask", "usable_estimates"]
+
+#: ``info["translation"]`` of an estimate whose translation is a twist ``ρ = v · dt``.
+TWIST = "twist"
+
+
+def is_twist(estimate: Estimate) -> bool:
+    """Whether ``estimate``'s translation is a twist (``v · dt``), not a chord (module doc)."""
+    return estimate.info.get("translation") == TWIST
 
 
 def observed_mask(cov: ArrayLike) -> NDArray[np.bool_]:
