@@ -65,31 +65,25 @@ CHIRP_DETECTION_DENOISE = DenoiseSettings(z_q=2.5, soft=False)
 
 
 def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
-    """Smooth copy of each row approximating a Gaussian of σ = ``sigma_bins``.
+    """Each row smoothed by a Gaussian of σ = ``sigma_bins``: the slowly varying floor.
 
-    The floor varies slowly, so it is the linear interpolation of block means over
-    blocks of ``b = 2σ`` bins: box(b) ∗ triangle(b) is the quadratic B-spline, a close
-    approximation of a Gaussian with variance b²/12 + b²/6 = b²/4 = σ². It costs a few
-    per cent of a full-resolution 121-tap convolution (the hot path of the Doppler
-    estimator). Rows shorter than four blocks use the exact Gaussian.
+    A convolution, so shift-invariant: two rows that show the same targets ``s`` bins
+    apart get floors ``s`` bins apart, and their difference after floor removal is the
+    same shifted profile. (The earlier block-mean floor was not: up and down rows shared
+    an unshifted piecewise-linear floor whose residue added a zero-lag component to
+    their correlation and shrank the measured Doppler shift, a −0.3 % scale bias in v_x.)
+    The Gaussian is applied by FFT, exactly (its transfer function), on rows padded by
+    4σ with their end values so the circular wrap-around meets no edge.
     """
     a, n = x.shape
-    b = max(2, int(round(2.0 * sigma_bins)))
-    if n < 4 * b:
-        r = max(1, int(np.ceil(3 * sigma_bins)))
-        k = torch.exp(-0.5 * (torch.arange(-r, r + 1, dtype=x.dtype) / max(sigma_bins, 1e-3)) ** 2)
-        xp = nnf.pad(x[:, None], (r, r), mode="replicate")
-        return nnf.conv1d(xp, (k / k.sum())[None, None])[:, 0]
-    m = n // b
-    blocks = x[:, : m * b].reshape(a, m, b).mean(-1)
-    if n > m * b:  # the tail shorter than a block joins as one more (partial) block
-        blocks = torch.cat([blocks, x[:, m * b :].mean(-1, keepdim=True)], dim=1)
-    # Block centres sit at (j + 0.5)·b − 0.5 in bin coordinates: align_corners=False
-    # interpolation places them there and holds the end values beyond the outer centres.
-    up = nnf.interpolate(
-        blocks[:, None], size=blocks.shape[-1] * b, mode="linear", align_corners=False
-    )
-    return up[:, 0, :n]
+    sig = max(float(sigma_bins), 1e-3)
+    pad = max(1, int(np.ceil(4.0 * sig)))
+    xp = nnf.pad(x[:, None], (pad, pad), mode="replicate")[:, 0]
+    m = next_fast_len(n + 2 * pad, real=True)
+    freq = torch.fft.rfftfreq(m, dtype=x.dtype)
+    transfer = torch.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
+    out = torch.fft.irfft(torch.fft.rfft(xp, m, dim=-1) * transfer, m, dim=-1)
+    return out[:, pad : pad + n]
 
 
 def denoise_profiles_tensor(
