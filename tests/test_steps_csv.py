@@ -44,8 +44,9 @@ def test_rows_hold_each_estimate_and_the_fusers_weights(tmp_path, scan_factory):
     back = StepRecorder.from_csv(path)
     assert back.estimators == ("oracle", "biased")
     assert len(back.rows) == len(ts) - 1
-    np.testing.assert_array_equal(back.column("source_radar_timestamp"), ts[:-1])
-    np.testing.assert_array_equal(back.column("destination_radar_timestamp"), ts[1:])
+    # Oxford's convention, as odometry.csv: source = the later scan, destination = earlier.
+    np.testing.assert_array_equal(back.column("source_radar_timestamp"), ts[1:])
+    np.testing.assert_array_equal(back.column("destination_radar_timestamp"), ts[:-1])
     np.testing.assert_allclose(back.column("oracle_x"), REL[:, 0])
     np.testing.assert_allclose(back.column("biased_x"), REL[:, 0] + errors)
     np.testing.assert_allclose(back.column("biased_sx"), 0.1)

@@ -74,6 +74,17 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
         "fusionodom.cli.demo",
         "simulate an RDD-like log and compare scan matching, Doppler and the fusers",
     ),
+#: Subcommand modules, in the order ``--help`` lists them. A module that is missing
+#: (a feature not built yet) is simply not offered.
+SUBCOMMANDS = (
+    "fusionodom.cli.info",
+    "fusionodom.cli.simulate",
+    "fusionodom.cli.splits",
+    "fusionodom.cli.run",
+    "fusionodom.cli.evaluate",
+    "fusionodom.cli.export",
+    "fusionodom.cli.calibrate",
+    "fusionodom.cli.demo",
 )
 
 

@@ -28,7 +28,7 @@ term keeps a very sharp Gaussian from falling between bins.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -69,6 +69,10 @@ class DopplerConfig:
         fit: the robust body-velocity fit
             (:class:`~fusionodom.estimators.velocity.FitSettings`).
         accel_std_m_s2: acceleration allowance when only one scan's velocity is usable.
+        velocity_correction: ``(slope, intercept)`` of Lisus et al.'s linear correction
+            of the forward velocity, ``v_x ← slope · v_x + intercept`` (m/s); ``None``
+            (default) applies none. ``fusionodom calibrate`` fits it from a log with
+            ground truth.
         tx_support_m, ty_support_m: ``(low, high)`` of the output grids (m).
         grid_bins: number of bins of each grid.
         outlier_floor_min, outlier_floor_max: bounds of the grids' outlier floor ε.
@@ -78,6 +82,7 @@ class DopplerConfig:
     radial: RadialSettings = field(default_factory=RadialSettings)
     fit: FitSettings = field(default_factory=FitSettings)
     accel_std_m_s2: float = 2.0
+    velocity_correction: tuple[float, float] | None = None
     tx_support_m: tuple[float, float] = (-1.0, 5.0)
     ty_support_m: tuple[float, float] = (-1.0, 1.0)
     grid_bins: int = 127
@@ -105,6 +110,14 @@ class DopplerConfig:
             )
         if not self.accel_std_m_s2 >= 0:
             raise ConfigError(f"accel_std_m_s2 must be >= 0, got {self.accel_std_m_s2}")
+        if self.velocity_correction is not None:
+            vc = tuple(float(v) for v in self.velocity_correction)
+            if len(vc) != 2 or not all(np.isfinite(vc)) or not vc[0] > 0:
+                raise ConfigError(
+                    "doppler option velocity_correction must be (slope > 0, intercept_m_s) "
+                    f"or null, got {self.velocity_correction!r}"
+                )
+            object.__setattr__(self, "velocity_correction", vc)
 
 
 def scan_velocity(scan: RadarScan, config: DopplerConfig) -> VelocityFit:
@@ -123,7 +136,12 @@ def scan_velocity(scan: RadarScan, config: DopplerConfig) -> VelocityFit:
             "set chirp in radar_config.json if the sensor alternates",
         )
     meas = radial_velocities(scan, config.radial)
-    return fit_body_velocity(meas.azimuth, meas.u, meas.time_us, config.fit)
+    fit = fit_body_velocity(meas.azimuth, meas.u, meas.time_us, config.fit)
+    if config.velocity_correction is None or not fit.valid:
+        return fit
+    a, b = config.velocity_correction
+    gain = np.diag([a, 1.0])
+    return replace(fit, v=np.array([a * fit.v[0] + b, fit.v[1]]), cov=gain @ fit.cov @ gain)
 
 
 @register_estimator("doppler")

@@ -3,7 +3,8 @@
 Columns, in order (``docs/results.md`` explains how to read them):
 
 - ``source_radar_timestamp``, ``destination_radar_timestamp``: the two scans matched
-  (µs; source is the earlier scan, as in ``odometry.csv``);
+  (µs; as in ``odometry.csv``, the Oxford convention: source is the later scan, whose
+  pose is given in the earlier, destination, scan's frame);
 - per estimator ``<name>``: ``<name>_valid`` (1 or 0), ``<name>_x``, ``<name>_y``,
   ``<name>_yaw`` (the estimate's mean: m, m, rad, the later scan in the earlier one's
   frame) and ``<name>_sx``, ``<name>_sy``, ``<name>_syaw`` (square roots of its
@@ -70,8 +71,8 @@ def step_row(step: object, estimators: Iterable[str] | None = None) -> dict[str,
         return {}
     estimates: Mapping[str, Estimate] = getattr(step, "estimates", {})
     row: dict[str, float] = {
-        "source_radar_timestamp": int(prev),
-        "destination_radar_timestamp": int(step.timestamp),
+        "source_radar_timestamp": int(step.timestamp),
+        "destination_radar_timestamp": int(prev),
     }
     for n in estimates if estimators is None else estimators:
         row.update(estimate_columns(n, estimates.get(n)))
@@ -162,7 +163,7 @@ class StepRecorder:
         }
         nan3 = np.full(3, math.nan)
         keys = [
-            (int(r["source_radar_timestamp"]), int(r["destination_radar_timestamp"]))
+            (int(r["destination_radar_timestamp"]), int(r["source_radar_timestamp"]))
             for r in self.rows
         ]
         truth = np.array([gt.get(k, nan3) for k in keys]).reshape(-1, 3)

@@ -106,7 +106,7 @@ def write_report(
 
 def _weights(steps: StepRecorder, est: Trajectory) -> dict[str, np.ndarray] | None:
     """The fuser's t_x weight per estimator on the trajectory's frames (softmax only)."""
-    by_ts = {int(r["destination_radar_timestamp"]): r for r in steps.rows}
+    by_ts = {int(r["source_radar_timestamp"]): r for r in steps.rows}
     out = {}
     for n in steps.estimators:
         key = f"fuser_w_{n}"
