@@ -96,3 +96,27 @@ def test_gaussian_errors_are_calibrated_and_unobserved_axes_are_not_scored():
     assert cal["theta"].frames == 0
     # Over-confident by 2x in σ: NEES 4.
     assert axis_calibration(est[:, 0], np.full(n, 0.025)).nees == pytest.approx(4.0, rel=0.03)
+
+
+def test_evaluate_reports_nees_from_a_runs_steps_csv(tmp_path, scan_factory, capsys):
+    import json
+
+    from fusionodom.cli import main
+
+    log, table, ts = _log(tmp_path, scan_factory)
+    errors = np.array([0.1, -0.2, 0.0, 0.3, -0.1, 0.05])
+    rec = StepRecorder(["biased"])
+    pipe = Pipeline(
+        estimators={"biased": Biased(table, errors)}, fuser=create_fuser("none", source="biased")
+    )
+    traj = pipe.run(log, progress=False, on_step=rec)
+    rec.write(tmp_path / "steps.csv")
+    traj.to_csv(tmp_path / "odometry.csv")
+    gt = str(log.path / "gt" / "radar_odometry.csv")
+    argv = ["evaluate", "--gt", gt, "--est", str(tmp_path / "odometry.csv")]
+    assert main([*argv, "--steps", str(tmp_path / "steps.csv"), "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert out["calibration"]["biased"]["tx"]["nees"] == pytest.approx(np.mean((errors / 0.1) ** 2))
+    assert out["step"] == 1
+    assert main([*argv, "--steps", str(tmp_path / "steps.csv")]) == 0
+    assert "NEES" in capsys.readouterr().out

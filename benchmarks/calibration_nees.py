@@ -1,0 +1,75 @@
+"""Are the estimators' covariances calibrated? NEES and 2σ coverage per route and axis.
+
+Simulates each route, runs ``correlative`` and ``doppler`` on every consecutive pair and
+scores their (mean, σ) against the true relative pose with
+:func:`fusionodom.metrics.calibration` (NEES 1 = calibrated, > 1 over-confident).
+
+    python benchmarks/calibration_nees.py --routes tunnel campus mixed wall --duration 20
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+import sys
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from fusionodom import create_estimator  # noqa: E402
+from fusionodom.metrics import calibration  # noqa: E402
+from fusionodom.sim import simulate_route  # noqa: E402
+
+
+def pairs(route: str, duration: float, seed: int, cache: Path | None) -> list:
+    """``(scan, true relative pose from the previous scan)`` per scan (cached when asked)."""
+    f = None if cache is None else cache / f"rel_{route}_{duration:g}_{seed}.pkl"
+    if f is not None and f.exists():
+        return pickle.loads(f.read_bytes())
+    items = [
+        (it.scan, it.truth.relative.copy())
+        for it in tqdm(
+            simulate_route(route, duration_s=duration, seed=seed), desc=route, leave=False
+        )
+    ]
+    if f is not None:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_bytes(pickle.dumps(items))
+    return items
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--routes", nargs="+", default=["tunnel", "campus", "mixed", "wall"])
+    ap.add_argument("--duration", type=float, default=20.0)
+    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--cache", type=Path, default=None, help="keep simulated scans here")
+    args = ap.parse_args()
+    print("| route | estimator | axis | NEES | inside 2σ | RMS error | median σ | frames |")
+    print("|---|---|---|---:|---:|---:|---:|---:|")
+    for route in args.routes:
+        items = pairs(route, args.duration, args.seed, args.cache)
+        for name in ("correlative", "doppler"):
+            est = create_estimator(name)
+            mu, sd, gt = [], [], []
+            for k in range(1, len(items)):
+                e = est.estimate(items[k - 1][0], items[k][0])
+                if e.valid:
+                    mu.append(e.mean)
+                    sd.append(e.std)
+                    gt.append(items[k][1])
+            cal = calibration(np.array(gt), np.array(mu), np.array(sd))
+            for axis, c in cal.items():
+                if c.frames:
+                    print(
+                        f"| {route} | {name} | {axis} | {c.nees:.2f} | {c.within_2sigma:.2f} | "
+                        f"{c.rms_error:.4f} | {c.median_sigma:.4f} | {c.frames} |"
+                    )
+
+
+if __name__ == "__main__":
+    main()
