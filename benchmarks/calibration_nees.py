@@ -21,17 +21,19 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from fusionodom import create_estimator  # noqa: E402
+from fusionodom.core.estimate import UNOBSERVED_THRESHOLD  # noqa: E402
+from fusionodom.geometry import log as se2_log  # noqa: E402
 from fusionodom.metrics import calibration  # noqa: E402
 from fusionodom.sim import simulate_route  # noqa: E402
 
 
-def pairs(route: str, duration: float, seed: int, cache: Path | None) -> list:
-    """``(scan, true relative pose from the previous scan)`` per scan (cached when asked)."""
-    f = None if cache is None else cache / f"rel_{route}_{duration:g}_{seed}.pkl"
+def simulated(route: str, duration: float, seed: int, cache: Path | None) -> list:
+    """``(scan, truth)`` per scan of a simulated route, simulated once (cached when asked)."""
+    f = None if cache is None else cache / f"sim_{route}_{duration:g}_{seed}.pkl"
     if f is not None and f.exists():
         return pickle.loads(f.read_bytes())
     items = [
-        (it.scan, it.truth.relative.copy())
+        (it.scan, it.truth)
         for it in tqdm(
             simulate_route(route, duration_s=duration, seed=seed), desc=route, leave=False
         )
@@ -52,7 +54,7 @@ def main() -> None:
     print("| route | estimator | axis | NEES | inside 2σ | RMS error | median σ | frames |")
     print("|---|---|---|---:|---:|---:|---:|---:|")
     for route in args.routes:
-        items = pairs(route, args.duration, args.seed, args.cache)
+        items = simulated(route, args.duration, args.seed, args.cache)
         for name in ("correlative", "doppler"):
             est = create_estimator(name)
             mu, sd, gt = [], [], []
@@ -61,7 +63,9 @@ def main() -> None:
                 if e.valid:
                     mu.append(e.mean)
                     sd.append(e.std)
-                    gt.append(items[k][1])
+                    rel = items[k][1].relative
+                    # θ-blind estimators report the twist v·dt: score them against log(T).
+                    gt.append(se2_log(rel) if e.cov[2, 2] >= UNOBSERVED_THRESHOLD else rel)
             cal = calibration(np.array(gt), np.array(mu), np.array(sd))
             for axis, c in cal.items():
                 if c.frames:

@@ -10,41 +10,24 @@ t_x against ground truth, and the residuals' correlation with the correlation pe
 from __future__ import annotations
 
 import argparse
-import pickle
 import sys
 from pathlib import Path
 
 import numpy as np
-from tqdm.auto import tqdm
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from calibration_nees import simulated  # noqa: E402  (benchmarks/ is on sys.path)
+
 from fusionodom.estimators.doppler import DopplerConfig, scan_velocity  # noqa: E402
-from fusionodom.sim import simulate_route  # noqa: E402
-
-
-def scans(route: str, duration: float, seed: int, cache: Path | None) -> list:
-    """``(scan, true body velocity)`` per scan, simulated once (cached when asked)."""
-    f = None if cache is None else cache / f"{route}_{duration:g}_{seed}.pkl"
-    if f is not None and f.exists():
-        return pickle.loads(f.read_bytes())
-    items = [
-        (it.scan, it.truth.velocity[:2].copy())
-        for it in tqdm(
-            simulate_route(route, duration_s=duration, seed=seed), desc=route, leave=False
-        )
-    ]
-    if f is not None:
-        f.parent.mkdir(parents=True, exist_ok=True)
-        f.write_bytes(pickle.dumps(items))
-    return items
 
 
 def scale_bias(items: list, cfg: DopplerConfig) -> tuple[float, float, int]:
     """``(bias %, its standard error %, scans used)``."""
     est, true = [], []
-    for scan, v in items:
+    for scan, truth in items:
+        v = truth.velocity
         fit = scan_velocity(scan, cfg)
         if fit.valid and v[0] > 1.0:
             est.append(fit.v[0])
@@ -65,7 +48,7 @@ def main() -> None:
     args = ap.parse_args()
     cfg = DopplerConfig()
     for route in args.routes:
-        b, se, n = scale_bias(scans(route, args.duration, args.seed, args.cache), cfg)
+        b, se, n = scale_bias(simulated(route, args.duration, args.seed, args.cache), cfg)
         print(f"{route:8s} v_x scale bias {b:+.3f} % ± {se:.3f} ({n} scans, seed {args.seed})")
 
 

@@ -28,7 +28,9 @@ from pathlib import Path
 import numpy as np
 
 from fusionodom.core import Estimate
+from fusionodom.core.estimate import UNOBSERVED_THRESHOLD
 from fusionodom.errors import LogFormatError
+from fusionodom.geometry import log as se2_log
 from fusionodom.metrics import calibration
 from fusionodom.pipeline.trajectory import Trajectory
 
@@ -153,7 +155,9 @@ class StepRecorder:
         """Per estimator and axis, NEES and 2σ coverage against ``ground_truth``.
 
         Rows are joined to the ground-truth relative poses by their two timestamps;
-        see :mod:`fusionodom.metrics.calibration`.
+        see :mod:`fusionodom.metrics.calibration`. Where an estimator does not observe θ
+        its translation is a twist ``v · dt`` (``docs/fusers.md``), so it is scored
+        against the twist of the ground truth, ``log(T)``, not against the chord.
         """
         gt = {
             (int(a), int(b)): ground_truth.relative[i]
@@ -166,11 +170,15 @@ class StepRecorder:
             (int(r["destination_radar_timestamp"]), int(r["source_radar_timestamp"]))
             for r in self.rows
         ]
-        truth = np.array([gt.get(k, nan3) for k in keys]).reshape(-1, 3)
+        chord = np.array([gt.get(k, nan3) for k in keys]).reshape(-1, 3)
+        twist = se2_log(np.nan_to_num(chord))
+        twist[~np.isfinite(chord)] = math.nan
         out: dict[str, dict[str, object]] = {}
         for n in self.estimators:
             mean = np.stack([self.column(f"{n}_{k}") for k in ("x", "y", "yaw")], axis=1)
             std = np.stack([self.column(f"{n}_{k}") for k in ("sx", "sy", "syaw")], axis=1)
+            blind = (std[:, 2] ** 2 >= UNOBSERVED_THRESHOLD)[:, None]
+            truth = np.where(blind, twist, chord)
             cal = calibration(truth, mean.reshape(-1, 3), std.reshape(-1, 3))
             out[n] = {axis: c.to_dict() for axis, c in cal.items()}
         return out

@@ -13,9 +13,12 @@ Moving objects and bad correlation peaks are outliers. As in Lisus et al. (2024)
    weights ``w = 1 / (1 + (r / c)²)`` with ``c = cauchy_scale_m_s``.
 
 The covariance is ``σ̂² (Aᵀ W A)⁻¹`` with ``σ̂² = Σ w r² / (Σ w − 2)``, multiplied by
-``correlation_factor`` because neighbouring pairs share a row (their errors are
-correlated, so the effective number of measurements is about half). The random pairs
-come from a seeded generator: the fit is deterministic.
+``correlation_factor``. Neighbouring pairs share a row, so their errors could be
+correlated and the effective number of measurements smaller; measured, they are not
+enough to matter: with a factor of 2 the interval t_x had NEES 0.27–0.55 on four
+simulated routes (too cautious), with the default 1 it has 0.5–1.1
+(``benchmarks/calibration_nees.py``, 20 s, seed 3; ``docs/results.md``). The random
+pairs come from a seeded generator: the fit is deterministic.
 """
 
 from __future__ import annotations
@@ -41,7 +44,8 @@ class FitSettings:
         irls_iterations: reweighting iterations.
         min_measurements: fewer inliers make the fit degenerate (invalid).
         max_condition: largest condition number of ``Aᵀ W A`` accepted (azimuth coverage).
-        correlation_factor: covariance inflation for correlated neighbouring pairs.
+        correlation_factor: covariance inflation for correlated neighbouring pairs
+            (1: none; the module docstring says why).
         seed: RANSAC random seed.
     """
 
@@ -51,7 +55,7 @@ class FitSettings:
     irls_iterations: int = 10
     min_measurements: int = 20
     max_condition: float = 1e4
-    correlation_factor: float = 2.0
+    correlation_factor: float = 1.0
     seed: int = 0
 
     def __post_init__(self) -> None:
