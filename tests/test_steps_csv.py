@@ -120,3 +120,21 @@ def test_evaluate_reports_nees_from_a_runs_steps_csv(tmp_path, scan_factory, cap
     assert out["step"] == 1
     assert main([*argv, "--steps", str(tmp_path / "steps.csv")]) == 0
     assert "NEES" in capsys.readouterr().out
+
+
+def test_theta_blind_estimators_are_scored_against_the_twist(tmp_path, scan_factory):
+    # An estimator that cannot see θ reports v·dt = log(T)'s translation: exact here, so
+    # its NEES is 0 against the twist, where the chord would call it wrong by θ ρ_x / 2.
+    from fusionodom.geometry import log as se2_log
+
+    log, table, ts = _log(tmp_path, scan_factory)
+    twist_table = {k: np.array([*se2_log(v)[:2], 0.0]) for k, v in table.items()}
+    rec = StepRecorder(["oracle"])
+    pipe = Pipeline(
+        estimators={"oracle": Oracle(twist_table, hide_theta=True)},
+        fuser=create_fuser("none", source="oracle"),
+    )
+    pipe.run(log, progress=False, on_step=rec)
+    cal = rec.calibration(ground_truth_trajectory(log))["oracle"]
+    assert cal["ty"]["nees"] == pytest.approx(0.0, abs=1e-20)
+    assert cal["theta"]["frames"] == 0
