@@ -55,12 +55,19 @@ def main() -> None:
         steps = StepRecorder.from_csv(args.run / "steps.csv")
         by_ts = {int(t): i for i, t in enumerate(gt.timestamps[1:])}
         idx = np.array([by_ts[int(t)] for t in steps.column("source_radar_timestamp")])
-        print("| section | frames | " + " | ".join(f"mean w_{n}" for n in steps.estimators) + " |")
-        print("|---|---:|" + "---:|" * len(steps.estimators))
+        names = steps.estimators
+        head = [f"mean w_{n}" for n in names] + [f"c_{n} (10–90 %)" for n in names]
+        print("| section | frames | " + " | ".join(head) + " |")
+        print("|---|---:|" + "---:|" * len(head))
         for k in dict.fromkeys(kind):
             m = kind[idx] == k
-            ws = [np.nanmean(steps.column(f"fuser_w_{n}")[m]) for n in steps.estimators]
-            print(f"| {k} | {int(m.sum())} | " + " | ".join(f"{w:.3f}" for w in ws) + " |")
+            ws = [f"{np.nanmean(steps.column(f'fuser_w_{n}')[m]):.3f}" for n in names]
+            cs = []
+            for n in names:
+                c = steps.column(f"fuser_c_{n}")[m]
+                lo, hi = np.nanpercentile(c, [10, 90]) if np.isfinite(c).any() else (np.nan,) * 2
+                cs.append(f"{lo:.3f}–{hi:.3f}")
+            print(f"| {k} | {int(m.sum())} | " + " | ".join(ws + cs) + " |")
     if args.demo is not None:
         turn = np.abs(np.degrees(gt.relative[:, 2])) > args.turn_deg
         print(f"\n| method | lateral RMS in turns (m, {int(turn.sum())} frames) | elsewhere (m) |")
