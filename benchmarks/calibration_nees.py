@@ -44,13 +44,18 @@ def simulated(route: str, duration: float, seed: int, cache: Path | None) -> lis
     return items
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def route_arguments(description: str) -> argparse.Namespace:
+    """The routes, duration, seed and cache options these benchmarks share, parsed."""
+    ap = argparse.ArgumentParser(description=description)
     ap.add_argument("--routes", nargs="+", default=["tunnel", "campus", "mixed", "wall"])
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--cache", type=Path, default=None, help="keep simulated scans here")
-    args = ap.parse_args()
+    return ap.parse_args()
+
+
+def main() -> None:
+    args = route_arguments(__doc__.splitlines()[0])
     print("| route | estimator | axis | NEES | inside 2σ | RMS error | median σ | frames |")
     print("|---|---|---|---:|---:|---:|---:|---:|")
     for route in args.routes:

@@ -9,7 +9,6 @@ t_x against ground truth, and the residuals' correlation with the correlation pe
 
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -18,7 +17,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from calibration_nees import simulated  # noqa: E402  (benchmarks/ is on sys.path)
+from calibration_nees import route_arguments, simulated  # noqa: E402  (benchmarks/ on sys.path)
 
 from fusionodom.estimators.doppler import DopplerConfig, scan_velocity  # noqa: E402
 
@@ -40,12 +39,7 @@ def scale_bias(items: list, cfg: DopplerConfig) -> tuple[float, float, int]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--routes", nargs="+", default=["tunnel", "campus", "mixed", "wall"])
-    ap.add_argument("--duration", type=float, default=20.0)
-    ap.add_argument("--seed", type=int, default=3)
-    ap.add_argument("--cache", type=Path, default=None, help="keep simulated scans here")
-    args = ap.parse_args()
+    args = route_arguments(__doc__.splitlines()[0])
     cfg = DopplerConfig()
     for route in args.routes:
         b, se, n = scale_bias(simulated(route, args.duration, args.seed, args.cache), cfg)
