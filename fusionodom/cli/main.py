@@ -60,6 +60,12 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
         "KITTI metrics of an odometry file against ground truth",
     ),
     Subcommand(
+        "calibrate",
+        "fusionodom.cli.calibrate",
+        "fit the Doppler constant beta (and a linear velocity correction) from a log with "
+        "ground truth",
+    ),
+    Subcommand(
         "export",
         "fusionodom.cli.export",
         "write an odometry CSV as a TUM, KITTI or Oxford trajectory file",
@@ -74,17 +80,6 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
         "fusionodom.cli.demo",
         "simulate an RDD-like log and compare scan matching, Doppler and the fusers",
     ),
-#: Subcommand modules, in the order ``--help`` lists them. A module that is missing
-#: (a feature not built yet) is simply not offered.
-SUBCOMMANDS = (
-    "fusionodom.cli.info",
-    "fusionodom.cli.simulate",
-    "fusionodom.cli.splits",
-    "fusionodom.cli.run",
-    "fusionodom.cli.evaluate",
-    "fusionodom.cli.export",
-    "fusionodom.cli.calibrate",
-    "fusionodom.cli.demo",
 )
 
 
