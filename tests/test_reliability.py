@@ -225,9 +225,9 @@ def test_5_force_replaces_the_whole_output_never_a_mix(tmp_path, scan_factory):
     assert json.loads((out / "run.json").read_text())["log"] == str(without_gt)
     assert sorted(p.name for p in tmp_path.iterdir()) == ["a", "b", "out"]  # no leftovers
     # An earlier run's directory (it has run.json) goes whole, whatever else it holds ...
-    (out / "steps.csv").write_text("from another version\n")
+    (out / "extra.csv").write_text("from another version\n")
     assert main(["run", str(with_gt), "--out", str(out), *FAST, *CORR, "--force"]) == 0
-    assert not (out / "steps.csv").exists() and (out / "metrics.json").exists()
+    assert not (out / "extra.csv").exists() and (out / "metrics.json").exists()
     # ... but a directory that is not a run's output is never replaced, even with --force.
     mine = tmp_path / "mine"
     mine.mkdir()
