@@ -67,7 +67,11 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="use scans whose true forward speed exceeds this (default 1 m/s)",
     )
     p.add_argument(
-        "--max-scans", type=int, default=None, metavar="N", help="use only the first N scans"
+        "--max-scans",
+        type=int,
+        default=None,
+        metavar="N",
+        help="use only the first N scans (default: all)",
     )
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     add_progress_option(p)

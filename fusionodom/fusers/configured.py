@@ -34,10 +34,9 @@ def accel_noise_option(value: Iterable[float], owner: str) -> tuple[float, float
     Raises:
         ConfigError: not three positive finite numbers (the message names ``owner``).
     """
-    try:
-        acc = tuple(float(v) for v in value)
-    except (TypeError, ValueError):
-        acc = ()
+    # A non-iterable (accel_noise: 5 in a JSON config) raises TypeError here, which
+    # resolve_config turns into a ConfigError naming the option and its value.
+    acc = tuple(float(v) for v in value)
     if len(acc) != 3 or not all(np.isfinite(v) and v > 0 for v in acc):
         raise ConfigError(
             f"{owner} option accel_noise must be three positive numbers "
