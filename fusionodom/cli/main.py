@@ -61,6 +61,12 @@ SUBCOMMANDS: tuple[Subcommand, ...] = (
         "KITTI metrics of an odometry file against ground truth",
     ),
     Subcommand(
+        "calibrate",
+        "fusionodom.cli.calibrate",
+        "fit the Doppler constant beta (and a linear velocity correction) from a log with "
+        "ground truth",
+    ),
+    Subcommand(
         "export",
         "fusionodom.cli.export",
         "write an odometry CSV as a TUM, KITTI or Oxford trajectory file",

@@ -5,8 +5,14 @@ velocity) and process noise ``Q = diag(σ_ax², σ_ay², σ_α²) · dt``: white
 with spectral densities ``σ²`` makes the velocity a random walk. The initial state is
 zero with covariance ``UNOBSERVED_VARIANCE · I`` (no information).
 
-Each valid estimate is a measurement of the twist: its relative pose ``p`` becomes
-``z = log(p) / dt`` (exact SE(2) log). Its covariance is propagated to first order,
+Each valid estimate is a measurement of the twist. A relative pose ``p`` (a chord:
+scan matching) becomes ``z = log(p) / dt`` (exact SE(2) log). An estimate whose
+translation is already a twist ``ρ = v · dt`` (``info["translation"] == "twist"``: the
+Doppler velocity, :func:`~fusionodom.fusers.selection.is_twist`) is a direct linear
+measurement of the velocity, ``z = (ρ, θ) / dt`` and ``R = Σ / dt²``: taking ``log`` of
+it with the predicted θ would rotate a straight displacement that is not a chord and
+bias the lateral velocity by ``−ω ρ_x / 2`` (0.25 m/s at 10 m/s and 0.2 rad/s).
+A chord's covariance is propagated to first order,
 ``R = J_log Σ Jᵀ_log / dt²`` (``measurement_jacobian="first-order"``, default) or
 simply ``R = Σ / dt²`` (``"dt-scaling"``). Components the estimator cannot observe
 (variance ≥ ``UNOBSERVED_VARIANCE / 10``, e.g. θ from Doppler) are not measured: they
@@ -31,7 +37,6 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -39,13 +44,16 @@ from numpy.typing import NDArray
 from scipy.stats import chi2
 
 from fusionodom.core import Estimate, invalid_estimate
-from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.core.options import resolve_config
+from fusionodom.core.estimate import UNOBSERVED_THRESHOLD, UNOBSERVED_VARIANCE
 from fusionodom.core.order import check_dt
 from fusionodom.errors import ConfigError
-from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD, observed_mask, usable_estimates
-from fusionodom.fusers.twist import exp_jacobian, log_jacobian
-from fusionodom.geometry import exp, log
+from fusionodom.fusers.configured import (
+    ConfiguredFuser,
+    accel_noise_option,
+    estimator_names_option,
+)
+from fusionodom.fusers.selection import is_twist, observed_mask, usable_estimates
+from fusionodom.geometry import exp, exp_jacobian, log, log_jacobian
 from fusionodom.registry import register_fuser
 
 __all__ = [
@@ -83,16 +91,10 @@ class KalmanConfig:
     max_rejected_steps: int = 4
 
     def __post_init__(self) -> None:
-        if self.estimators is not None:
-            ests = (self.estimators,) if isinstance(self.estimators, str) else self.estimators
-            object.__setattr__(self, "estimators", tuple(ests))
-        acc = tuple(float(v) for v in self.accel_noise)
-        if len(acc) != 3 or not all(np.isfinite(v) and v > 0 for v in acc):
-            raise ConfigError(
-                "kalman fuser option accel_noise must be three positive numbers "
-                f"(sigma_ax, sigma_ay, sigma_alpha), got {self.accel_noise!r}"
-            )
-        object.__setattr__(self, "accel_noise", acc)
+        object.__setattr__(self, "estimators", estimator_names_option(self.estimators))
+        object.__setattr__(
+            self, "accel_noise", accel_noise_option(self.accel_noise, "kalman fuser")
+        )
         p = self.gate_probability
         if p is not None and not 0.0 < p < 1.0:
             raise ConfigError(
@@ -146,6 +148,12 @@ def twist_measurement(
 
     """
     obs = observed_mask(estimate.cov)
+    if is_twist(estimate):
+        # A velocity times dt: measured directly, no log map (module docstring).
+        H = np.eye(3)[obs]
+        R = estimate.cov[np.ix_(obs, obs)] / dt**2
+        z = estimate.mean[obs] / dt
+        return TwistMeasurement(z=z.reshape(-1, 1), H=H, R=0.5 * (R + R.T), observed=obs)
     pose = np.where(obs, estimate.mean, predicted_pose)
     cov = np.where(np.outer(obs, obs), estimate.cov, 0.0)
     if jacobian == "first-order":
@@ -160,7 +168,7 @@ def twist_measurement(
 
 
 @register_fuser("kalman")
-class KalmanFuser:
+class KalmanFuser(ConfiguredFuser[KalmanConfig]):
     """A constant-velocity Kalman filter with chi-square gating (see the module docstring).
 
     Args:
@@ -169,15 +177,7 @@ class KalmanFuser:
     """
 
     name = "kalman"
-
-    @property
-    def inputs(self) -> tuple[str, ...]:
-        """Estimator names this fuser needs; empty: it uses whatever valid estimates come."""
-        return tuple(self.config.estimators or ())
-
-    def __init__(self, *, config: KalmanConfig | None = None, **options: Any) -> None:
-        self.config = resolve_config(KalmanConfig, config, options, f"fuser {self.name!r}")
-        self.reset()
+    config_class = KalmanConfig
 
     @property
     def state(self) -> NDArray[np.float64]:

@@ -19,8 +19,11 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.fft import next_fast_len
 
 from fusionodom.core import RadarScan
+from fusionodom.errors import ConfigError
 
 __all__ = [
+    "CHIRP_DETECTION_DENOISE",
+    "DenoiseSettings",
     "denoise_profiles",
     "denoise_profiles_tensor",
     "pair_shifts",
@@ -31,66 +34,90 @@ __all__ = [
 ]
 
 
-def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
-    """Smooth copy of each row approximating a Gaussian of σ = ``sigma_bins``.
+@dataclass(frozen=True, kw_only=True)
+class DenoiseSettings:
+    """Cen-2018-style denoising of range profiles (:func:`denoise_profiles`).
 
-    The floor varies slowly, so it is the linear interpolation of block means over
-    blocks of ``b = 2σ`` bins: box(b) ∗ triangle(b) is the quadratic B-spline, a close
-    approximation of a Gaussian with variance b²/12 + b²/6 = b²/4 = σ². It costs a few
-    per cent of a full-resolution 121-tap convolution (the hot path of the Doppler
-    estimator). Rows shorter than four blocks use the exact Gaussian.
+    Attributes:
+        sigma_bins: σ of the smooth floor removed from each row (bins).
+        z_q: threshold in noise standard deviations above the floor.
+        soft: subtract the threshold (``max(q − z_q σ, 0)``) instead of cutting at it.
+            The default (soft, 1 σ) keeps more of speckled returns than Lisus et al.'s
+            hard 2.5 σ: on simulated RDD-like logs and the real Boreas scan it lowered
+            the Doppler velocity error (``docs/estimators.md``).
+    """
+
+    sigma_bins: float = 15.0
+    z_q: float = 1.0
+    soft: bool = True
+
+    def __post_init__(self) -> None:
+        if not (self.sigma_bins > 0 and self.z_q >= 0):
+            raise ConfigError(
+                "denoise sigma_bins must be positive and z_q non-negative, got "
+                f"sigma_bins={self.sigma_bins!r}, z_q={self.z_q!r}"
+            )
+
+
+#: Denoising for :func:`detect_chirp`: Lisus et al.'s hard 2.5 σ, which keeps only clear
+#: reflectors, so the parity test sees few but unambiguous correlation peaks.
+CHIRP_DETECTION_DENOISE = DenoiseSettings(z_q=2.5, soft=False)
+
+
+def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
+    """Each row smoothed by a Gaussian of σ = ``sigma_bins``: the slowly varying floor.
+
+    A convolution, so shift-invariant: two rows that show the same targets ``s`` bins
+    apart get floors ``s`` bins apart, and their difference after floor removal is the
+    same shifted profile. (The earlier block-mean floor was not: up and down rows shared
+    an unshifted piecewise-linear floor whose residue added a zero-lag component to
+    their correlation and shrank the measured Doppler shift, a −0.3 % scale bias in v_x.)
+    The Gaussian is applied by FFT, exactly (its transfer function), on rows padded by
+    4σ with their end values so the circular wrap-around meets no edge.
     """
     a, n = x.shape
-    b = max(2, int(round(2.0 * sigma_bins)))
-    if n < 4 * b:
-        r = max(1, int(np.ceil(3 * sigma_bins)))
-        k = torch.exp(-0.5 * (torch.arange(-r, r + 1, dtype=x.dtype) / max(sigma_bins, 1e-3)) ** 2)
-        xp = nnf.pad(x[:, None], (r, r), mode="replicate")
-        return nnf.conv1d(xp, (k / k.sum())[None, None])[:, 0]
-    m = n // b
-    blocks = x[:, : m * b].reshape(a, m, b).mean(-1)
-    if n > m * b:  # the tail shorter than a block joins as one more (partial) block
-        blocks = torch.cat([blocks, x[:, m * b :].mean(-1, keepdim=True)], dim=1)
-    # Block centres sit at (j + 0.5)·b − 0.5 in bin coordinates: align_corners=False
-    # interpolation places them there and holds the end values beyond the outer centres.
-    up = nnf.interpolate(
-        blocks[:, None], size=blocks.shape[-1] * b, mode="linear", align_corners=False
-    )
-    return up[:, 0, :n]
+    sig = max(float(sigma_bins), 1e-3)
+    pad = max(1, int(np.ceil(4.0 * sig)))
+    xp = nnf.pad(x[:, None], (pad, pad), mode="replicate")[:, 0]
+    m = next_fast_len(n + 2 * pad, real=True)
+    freq = torch.fft.rfftfreq(m, dtype=x.dtype)
+    transfer = torch.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
+    out = torch.fft.irfft(torch.fft.rfft(xp, m, dim=-1) * transfer, m, dim=-1)
+    return out[:, pad : pad + n]
 
 
 def denoise_profiles_tensor(
-    x: torch.Tensor, sigma_bins: float = 15.0, z_q: float = 2.5, soft: bool = False
+    x: torch.Tensor, settings: DenoiseSettings | None = None
 ) -> torch.Tensor:
     """Cen-2018-style denoising of ``(A, B)`` float rows (torch; see :func:`denoise_profiles`)."""
-    hp = x - _floor(x, sigma_bins)
+    cfg = settings or DenoiseSettings()
+    hp = x - _floor(x, cfg.sigma_bins)
     # Noise σ from the values below the floor: targets only add power, so the lower half
     # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
     sigma = hp.clamp(max=0.0).square().mean(-1, keepdim=True).mul(2.0).sqrt()
-    thr = z_q * sigma.clamp_min(1e-6)
-    if soft:
+    thr = cfg.z_q * sigma.clamp_min(1e-6)
+    if cfg.soft:
         return (hp - thr).clamp_min_(0.0)
     return hp.masked_fill_(hp <= thr, 0.0)
 
 
 def denoise_profiles(
-    power: NDArray[np.floating], sigma_bins: float = 15.0, z_q: float = 2.5, soft: bool = False
+    power: NDArray[np.floating], settings: DenoiseSettings | None = None
 ) -> NDArray[np.float32]:
     """Cen-2018-style denoising of polar rows.
 
     Removes each row's slowly varying floor (a Gaussian-smoothed copy, ``sigma_bins``),
     then keeps only what stands more than ``z_q`` noise standard deviations above it
     (σ estimated from the values below the floor), so cross-correlation sees the
-    reflectors rather than the noise floor. With ``soft`` the threshold is subtracted
+    reflectors rather than the noise floor (``settings``: :class:`DenoiseSettings`,
+    defaults when ``None``). With ``soft`` the threshold is subtracted
     (``max(q − z_q σ, 0)``, a soft threshold) instead of cutting at it: the profile
     stays continuous, which matters for speckled returns whose peaks straddle the
     threshold.
     """
     x = torch.from_numpy(np.ascontiguousarray(power, dtype=np.float32))
     squeeze = x.ndim == 1
-    out = denoise_profiles_tensor(
-        x[None] if squeeze else x.reshape(-1, x.shape[-1]), sigma_bins, z_q, soft
-    )
+    out = denoise_profiles_tensor(x[None] if squeeze else x.reshape(-1, x.shape[-1]), settings)
     out = out[0] if squeeze else out.reshape(x.shape)
     return out.numpy()
 
@@ -199,7 +226,7 @@ def neighbour_shifts(
     lo = max(0, int((min_range_m - scan.range_offset_m) / scan.bin_size_m))
     hi = min(scan.num_bins, int((max_range_m - scan.range_offset_m) / scan.bin_size_m))
     prof = (
-        denoise_profiles(scan.power_float[:, lo:hi])
+        denoise_profiles(scan.power_float[:, lo:hi], CHIRP_DETECTION_DENOISE)
         if hi > lo + 8
         else np.zeros((scan.num_azimuths, 8), np.float32)
     )
