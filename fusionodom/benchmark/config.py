@@ -133,6 +133,20 @@ class BenchmarkConfig:
         return dataclasses.asdict(self)
 
 
+def _scan_matching(pixels: int) -> dict[str, Any]:
+    """Scan-matching options of the paper's rows: the masks' image, and no Doppler.
+
+    The correlative estimator's default de-skew takes each scan's velocity from its own
+    Doppler fit (``velocity_source="auto"``); the paper's ``raw`` and mask baselines use
+    no Doppler, so they de-skew with the matcher's own previous estimate instead.
+    """
+    return {
+        "cart_pixels": pixels,
+        "cart_resolution_m": 0.5,
+        "deskew": {"velocity_source": "previous"},
+    }
+
+
 def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
     """The defaults of profile ``name`` with ``changes`` applied (keyword fields)."""
     if name not in PROFILES:
@@ -140,7 +154,7 @@ def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
     if name == "paper":
         base = BenchmarkConfig(
             profile="paper",
-            estimator_options={"correlative": {"cart_pixels": 255, "cart_resolution_m": 0.5}},
+            estimator_options={"correlative": _scan_matching(255)},
         )
     else:
         base = BenchmarkConfig(
@@ -154,6 +168,6 @@ def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
                                log_seconds=40.0),
             ),
             train_minutes=3.0,
-            estimator_options={"correlative": {"cart_pixels": 128, "cart_resolution_m": 0.5}},
+            estimator_options={"correlative": _scan_matching(128)},
         )
     return dataclasses.replace(base, **changes)

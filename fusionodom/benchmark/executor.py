@@ -169,6 +169,8 @@ class Executor:
                 path = os.pathsep.join(p for p in (pkg_root, os.environ.get("PYTHONPATH")) if p)
                 ray.init(
                     num_cpus=self.workers,
+                    # A local instance talks over loopback only, never the host's interfaces.
+                    _node_ip_address="127.0.0.1",
                     include_dashboard=False,
                     log_to_driver=False,
                     runtime_env={"env_vars": {"PYTHONPATH": path}},
