@@ -6,8 +6,6 @@ for one seed's test log; each PNG is written to a temporary name and renamed.
 
 from __future__ import annotations
 
-import os
-import tempfile
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
@@ -20,6 +18,7 @@ import numpy as np  # noqa: E402
 from fusionodom.benchmark.plan import BenchmarkPlan, EvalItem  # noqa: E402
 from fusionodom.benchmark.store import TaskStore  # noqa: E402
 from fusionodom.benchmark.tasks import FRAMES_FILE, load_row_trajectory, row_slug  # noqa: E402
+from fusionodom.io.atomic import atomic_path  # noqa: E402
 from fusionodom.pipeline import Trajectory  # noqa: E402
 from fusionodom.viz.plots import plot_forward_signal, plot_trajectories  # noqa: E402
 
@@ -30,15 +29,8 @@ FORWARD_ROWS = ("raw", "2-channel-doppler", "dave", "fused", "doppler", "raw+dop
 
 
 def _atomic_png(path: Path, draw: Callable[[Path], object]) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.stem}.", suffix=".png")
-    os.close(fd)
-    try:
-        draw(Path(tmp))
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path, suffix=".png") as tmp:
+        draw(tmp)
     return path
 
 

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 import shutil
-import tempfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 from fusionodom.errors import LogFormatError
+from fusionodom.io.atomic import atomic_path
 
 __all__ = ["TaskStore", "task_key", "write_atomic", "write_json_atomic", "canonical_json"]
 
@@ -62,18 +61,9 @@ def write_atomic(path: str | Path, data: bytes | str) -> Path:
     never a truncated one.
     """
     p = Path(path)
-    p.parent.mkdir(parents=True, exist_ok=True)
     raw = data.encode() if isinstance(data, str) else data
-    fd, tmp = tempfile.mkstemp(dir=p.parent, prefix=f".{p.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(raw)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, p)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(p) as tmp:
+        tmp.write_bytes(raw)
     return p
 
 

@@ -19,8 +19,6 @@ target, so an interrupted run never leaves a truncated checkpoint.
 from __future__ import annotations
 
 import dataclasses
-import os
-import tempfile
 from collections.abc import Mapping
 from importlib import metadata
 from pathlib import Path
@@ -30,6 +28,7 @@ import torch
 from torch import nn
 
 from fusionodom.errors import ConfigError
+from fusionodom.io.atomic import atomic_path
 
 __all__ = [
     "FORMAT",
@@ -71,16 +70,8 @@ def save_checkpoint(path: str | Path, payload: Mapping[str, Any]) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     data = {"format": FORMAT, "format_version": FORMAT_VERSION,
             "package_version": package_version(), **payload}
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
-    try:
-        with os.fdopen(fd, "wb") as f:
-            torch.save(data, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_path(path) as tmp:
+        torch.save(data, tmp)
     return path
 
 
