@@ -21,8 +21,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
-from fusionodom.estimators.correlation import SubpixelSettings
-from fusionodom.estimators.correlative import CorrelativeEstimator
+from fusionodom.estimators.correlative import CorrelativeEstimator, SubpixelSettings
 from fusionodom.radar.conditioning import ConditioningSettings
 from fusionodom.radar.deskew import DeskewSettings
 from fusionodom.sim import SensorConfig, simulate_route

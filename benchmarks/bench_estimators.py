@@ -32,12 +32,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from mbym_baseline import mbym_match  # noqa: E402
 from synthetic_radar import render_scan, rich_scene  # noqa: E402
 
-from fusionodom.estimators.correlation import (  # noqa: E402
+from fusionodom.estimators.correlative import (  # noqa: E402  # noqa: E402
+    CorrelativeEstimator,
     match_features,
     match_images,
     scan_features,
+    scan_image,
 )
-from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image  # noqa: E402
 from fusionodom.estimators.doppler import DopplerConfig, DopplerEstimator, scan_velocity  # noqa: E402
 
 

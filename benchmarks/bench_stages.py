@@ -27,8 +27,12 @@ from bench_fusers import make_steps  # noqa: E402
 from measure import machine, reference_workload, time_calls, time_side_by_side  # noqa: E402
 
 from fusionodom import create_estimator, create_fuser, list_estimators, list_fusers  # noqa: E402
-from fusionodom.estimators.correlation import match_features, scan_features  # noqa: E402
-from fusionodom.estimators.correlative import CorrelativeConfig, scan_image  # noqa: E402
+from fusionodom.estimators.correlative import (  # noqa: E402  # noqa: E402
+    CorrelativeConfig,
+    match_features,
+    scan_features,
+    scan_image,
+)
 from fusionodom.estimators.doppler import DopplerConfig, scan_velocity  # noqa: E402
 from fusionodom.io import RadarLog  # noqa: E402
 from fusionodom.io.polar_png import decode_polar_png  # noqa: E402

@@ -4,7 +4,7 @@ Barnes et al. (2020) search the rotation exhaustively: for every angle of a grid
 current scan is rotated and cross-correlated with the previous one (one FFT
 correlation per angle), and the pose is the best (angle, shift). Fast-MbyM replaces the
 search with the Fourier-magnitude rotation. This re-implements the exhaustive search
-with the same building blocks as ``fusionodom.estimators.correlation`` (window, rotation
+with the same building blocks as ``fusionodom.estimators.correlative`` (window, rotation
 by ``grid_sample``, FFT translation volume, parabolic refinement, here also over the
 angle grid), batched over angles, so the comparison measures the algorithm, not the
 implementation. Not part of the library.
@@ -17,13 +17,13 @@ import math
 import torch
 from torch import Tensor
 
-from fusionodom.estimators.correlation import (
+from fusionodom.estimators.correlative import (
     MatcherSettings,
     prepare_images,
     rotate_images,
     translation_volume,
 )
-from fusionodom.estimators.correlation.peaks import parabolic_offset, refine_peak_2d
+from fusionodom.estimators.correlative.peaks import parabolic_offset, refine_peak_2d
 
 
 def mbym_match(

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from fusionodom.estimators.correlation import MatcherSettings
+from fusionodom.estimators.correlative import MatcherSettings
 from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
 from fusionodom.sim import SensorConfig, write_log
 from fusionodom.train import DaveTrainConfig, MaskTrainConfig, OptimConfig

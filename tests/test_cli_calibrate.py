@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from fusionodom.cli import main
-from fusionodom.estimators.velocity import linear_correction, speed_scale
+from fusionodom.estimators.doppler import linear_correction, speed_scale
 from fusionodom.sim.sensor import SensorConfig
 from fusionodom.sim.simulate import write_log
 

@@ -1,4 +1,4 @@
-"""The pure-torch Fourier matcher (fusionodom.estimators.correlation) against references."""
+"""The pure-torch Fourier matcher (fusionodom.estimators.correlative) against references."""
 
 from __future__ import annotations
 
@@ -7,13 +7,13 @@ import pytest
 import torch
 from scipy.ndimage import gaussian_filter
 
-from fusionodom.estimators.correlation import (
+from fusionodom.estimators.correlative import (
     MatcherSettings,
     match_images,
     rotate_images,
 )
-from fusionodom.estimators.correlation.fourier_rotation import smooth_half_power
-from fusionodom.estimators.correlation.peaks import parabolic_offset, refine_peak_2d
+from fusionodom.estimators.correlative.fourier_rotation import smooth_half_power
+from fusionodom.estimators.correlative.peaks import parabolic_offset, refine_peak_2d
 from fusionodom.geometry import inverse, transform_points
 from fusionodom.radar import CartesianGeometry
 

@@ -166,7 +166,7 @@ def test_bad_masks_raise():
 
 
 def test_previous_scan_features_are_reused(monkeypatch):
-    import fusionodom.estimators.correlative as correlative_module
+    import fusionodom.estimators.correlative.estimator as correlative_module
 
     computed = []
     original = correlative_module.scan_features

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import torch
 
-from fusionodom.estimators.correlation import MatcherSettings, match_images
+from fusionodom.estimators.correlative import MatcherSettings, match_images
 from fusionodom.geometry import exp, inverse, transform_points
 from fusionodom.radar.cartesian import CartesianGeometry, polar_rows_to_cartesian
 from fusionodom.radar.deskew import PolarTiming, compensated_cartesian

@@ -9,12 +9,14 @@ from synthetic_radar import Scene, render_scan, rich_scene
 import fusionodom
 from fusionodom.core import gaussian_grid
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
-from fusionodom.estimators.doppler import DopplerConfig, DopplerEstimator, scan_velocity
-from fusionodom.estimators.velocity import (
+from fusionodom.estimators.doppler import (
+    DopplerConfig,
+    DopplerEstimator,
     VelocityFit,
     integrate_interval,
     neighbour_pairs,
     radial_velocities,
+    scan_velocity,
 )
 from fusionodom.io import LogWriter, RadarConfig, RadarLog
 
@@ -218,7 +220,7 @@ def test_every_chirp_convention_through_a_log(tmp_path, conv):
 
 
 def test_velocity_is_cached_per_scan(monkeypatch):
-    import fusionodom.estimators.doppler as doppler_module
+    import fusionodom.estimators.doppler.estimator as doppler_module
 
     fitted = []
 

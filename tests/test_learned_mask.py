@@ -12,8 +12,12 @@ from test_correlation_core import RES, N, blob_image, scene
 
 import fusionodom
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.correlation import MaskedMatcher, MatcherSettings, match_images
-from fusionodom.estimators.correlative import scan_image
+from fusionodom.estimators.correlative import (
+    MaskedMatcher,
+    MatcherSettings,
+    match_images,
+    scan_image,
+)
 from fusionodom.estimators.learned import MaskNet
 from fusionodom.io import RadarLog
 from fusionodom.train import MaskPairDataset, fit

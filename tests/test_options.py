@@ -5,8 +5,7 @@ import pytest
 from fusionodom import create_estimator, create_fuser
 from fusionodom.core.options import parse_assignment, resolve_config
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.doppler import DopplerConfig
-from fusionodom.estimators.velocity import FitSettings
+from fusionodom.estimators.doppler import DopplerConfig, FitSettings
 from fusionodom.fusers.kalman import KalmanConfig
 
 

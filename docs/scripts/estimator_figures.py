@@ -28,7 +28,7 @@ from synthetic_radar import Scene, render_scan, rich_scene, tunnel_scene  # noqa
 
 from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image  # noqa: E402
 from fusionodom.estimators.doppler import DopplerConfig, scan_velocity  # noqa: E402
-from fusionodom.estimators.velocity import radial_velocities  # noqa: E402
+from fusionodom.estimators.doppler import radial_velocities  # noqa: E402
 from fusionodom.io import RadarLog  # noqa: E402
 
 T0 = 1_600_000_000_000_000

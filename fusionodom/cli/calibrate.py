@@ -4,7 +4,7 @@ From a log with ground truth, the Doppler velocity of every scan is compared wit
 true forward speed (``gt/velocity.csv``, or the twist of the ground-truth relative
 poses when the log has none): the slope gives the sensor's Doppler constant β, a
 second fit Lisus et al.'s linear correction ``v ← a v̂ + b``
-(:mod:`fusionodom.estimators.velocity.calibration`). β is written into a copy of the
+(:mod:`fusionodom.estimators.doppler.calibration`). β is written into a copy of the
 log's ``radar_config.json`` (its other keys kept); the correction, off by default, is
 printed, and written as a pipeline config (``estimator_options.doppler.
 velocity_correction``) with ``--correction-out``.
@@ -22,8 +22,12 @@ from tqdm.auto import tqdm
 
 from fusionodom.cli.options import add_progress_option
 from fusionodom.errors import ConfigError, OutputExistsError
-from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
-from fusionodom.estimators.velocity import linear_correction, speed_scale
+from fusionodom.estimators.doppler import (
+    DopplerConfig,
+    linear_correction,
+    scan_velocity,
+    speed_scale,
+)
 from fusionodom.geometry import log as se2_log
 from fusionodom.io import RadarLog
 

@@ -12,8 +12,8 @@ from fusionodom.registry import ESTIMATORS, lazy_attributes
 
 #: Built-in estimators: registry name -> "module:class".
 BUILTIN_ESTIMATORS = {
-    "correlative": "fusionodom.estimators.correlative:CorrelativeEstimator",
-    "doppler": "fusionodom.estimators.doppler:DopplerEstimator",
+    "correlative": "fusionodom.estimators.correlative.estimator:CorrelativeEstimator",
+    "doppler": "fusionodom.estimators.doppler.estimator:DopplerEstimator",
     "dave": "fusionodom.estimators.dave:DaveEstimator",
 }
 ESTIMATORS.register_lazy_table(BUILTIN_ESTIMATORS)

@@ -38,6 +38,7 @@ from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, invalid_estimate
 from fusionodom.core.grids import grid_moments
 from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
+from fusionodom.estimators.doppler import VelocityFit, integrate_interval
 from fusionodom.estimators.learned import (
     AXES,
     dave_from_checkpoint,
@@ -45,7 +46,6 @@ from fusionodom.estimators.learned import (
     resolve_device,
 )
 from fusionodom.estimators.scan_cache import ScanCache
-from fusionodom.estimators.velocity import VelocityFit, integrate_interval
 from fusionodom.registry import register_estimator
 
 __all__ = ["DaveConfig", "DaveEstimator", "ScanMotion", "sweep_period_us"]

@@ -24,8 +24,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.correlation import MatcherSettings
-from fusionodom.estimators.correlative import CORRELATIVE_MODES
+from fusionodom.estimators.correlative import CORRELATIVE_MODES, MatcherSettings
 from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
 from fusionodom.estimators.learned.device import resolve_device
 

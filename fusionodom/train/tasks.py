@@ -14,8 +14,7 @@ from typing import Any
 import torch
 from torch import Tensor, nn
 
-from fusionodom.estimators.correlation import MaskedMatcher
-from fusionodom.estimators.correlative import CorrelativeConfig
+from fusionodom.estimators.correlative import CorrelativeConfig, MaskedMatcher
 from fusionodom.estimators.learned import DaveNet, MaskNet
 from fusionodom.estimators.learned.checkpoint import as_plain
 from fusionodom.metrics import CATASTROPHIC_TX_M

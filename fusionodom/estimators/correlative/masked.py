@@ -3,7 +3,7 @@
 :class:`MaskedMatcher` is an ``nn.Module`` whose :meth:`~MaskedMatcher.forward` takes
 two ``(B, C, H, W)`` image batches (the previous and the current scans), masks each
 *on its own* with the same mask network (Siamese, shared weights), and matches them
-with :func:`~fusionodom.estimators.correlation.matcher.match_features`. Everything is a
+with :func:`~fusionodom.estimators.correlative.matcher.match_features`. Everything is a
 torch operation, so an L1 loss on ``MatchResult.soft_pose`` (the soft-argmax pose)
 trains the mask from odometry alone, as in Masking by Moving and the paper's Sec. IV-A.
 
@@ -22,7 +22,7 @@ import torch
 from torch import Tensor, nn
 
 from fusionodom.errors import EstimatorError
-from fusionodom.estimators.correlation.matcher import (
+from fusionodom.estimators.correlative.matcher import (
     MatcherSettings,
     MatchResult,
     ScanFeatures,

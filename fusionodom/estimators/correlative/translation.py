@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import torch
 from torch import Tensor
 
-from fusionodom.estimators.correlation.peaks import refine_peak_2d, softmax_moments_2d
+from fusionodom.estimators.correlative.peaks import refine_peak_2d, softmax_moments_2d
 
 __all__ = ["translation_volume", "TranslationResult", "estimate_translation"]
 

@@ -39,15 +39,10 @@ from fusionodom.core.grids import gaussian_grid
 from fusionodom.core.options import resolve_config
 from fusionodom.core.order import check_scan_order
 from fusionodom.errors import ConfigError
+from fusionodom.estimators.doppler.fit import FitSettings, VelocityFit, fit_body_velocity
+from fusionodom.estimators.doppler.interval import integrate_interval
+from fusionodom.estimators.doppler.radial import RadialSettings, radial_velocities
 from fusionodom.estimators.scan_cache import ScanCache
-from fusionodom.estimators.velocity import (
-    FitSettings,
-    RadialSettings,
-    VelocityFit,
-    fit_body_velocity,
-    integrate_interval,
-    radial_velocities,
-)
 from fusionodom.registry import register_estimator
 
 __all__ = ["DopplerConfig", "DopplerEstimator", "scan_velocity"]
@@ -64,10 +59,10 @@ class DopplerConfig:
 
     Attributes:
         radial: how radial velocities are measured
-            (:class:`~fusionodom.estimators.velocity.RadialSettings`: range window,
+            (:class:`~fusionodom.estimators.doppler.RadialSettings`: range window,
             denoising, peak acceptance).
         fit: the robust body-velocity fit
-            (:class:`~fusionodom.estimators.velocity.FitSettings`).
+            (:class:`~fusionodom.estimators.doppler.FitSettings`).
         accel_std_m_s2: acceleration allowance when only one scan's velocity is usable.
         velocity_correction: ``(slope, intercept)`` of Lisus et al.'s linear correction
             of the forward velocity, ``v_x ← slope · v_x + intercept`` (m/s); ``None``

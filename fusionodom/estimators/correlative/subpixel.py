@@ -32,7 +32,7 @@ import torch
 from torch import Tensor
 
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.correlation.peaks import parabolic_offset, refine_peak_2d
+from fusionodom.estimators.correlative.peaks import parabolic_offset, refine_peak_2d
 
 __all__ = [
     "SubpixelSettings",

@@ -2,7 +2,7 @@
 
 The estimator builds a Cartesian image of each scan according to the input ``mode``
 (the paper's baselines, Section V-C), optionally multiplies a mask into it, and runs
-the decoupled Fourier matcher of :mod:`fusionodom.estimators.correlation`:
+the decoupled Fourier matcher of :mod:`fusionodom.estimators.correlative`:
 
     [R*|t*] = argmax_{[R|t]} T_{[R|t]}(Z_{t−1}) ⋆ Z_t          (paper, Eq. 3)
 
@@ -45,15 +45,14 @@ from scipy.ndimage import uniform_filter1d
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.correlation import (
-    MaskedMatcher,
+from fusionodom.estimators.correlative.masked import MaskedMatcher, apply_mask
+from fusionodom.estimators.correlative.matcher import (
     MatcherSettings,
     ScanFeatures,
-    SubpixelSettings,
-    apply_mask,
     match_features,
     scan_features,
 )
+from fusionodom.estimators.correlative.subpixel import SubpixelSettings
 from fusionodom.estimators.learned import mask_from_checkpoint, resolve_device
 from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache

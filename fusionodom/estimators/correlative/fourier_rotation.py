@@ -43,7 +43,7 @@ import torch
 import torch.nn.functional as nnf
 from torch import Tensor
 
-from fusionodom.estimators.correlation.peaks import refine_peak_1d
+from fusionodom.estimators.correlative.peaks import refine_peak_1d
 
 __all__ = [
     "PolarSpectrumSpec",

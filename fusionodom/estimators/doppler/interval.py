@@ -30,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core.order import check_scan_order
-from fusionodom.estimators.velocity.fit import VelocityFit
+from fusionodom.estimators.doppler.fit import VelocityFit
 
 __all__ = ["IntervalMotion", "integrate_interval"]
 

@@ -28,20 +28,20 @@ import torch
 from torch import Tensor
 
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.correlation.fourier_rotation import (
+from fusionodom.estimators.correlative.fourier_rotation import (
     PolarSpectrumSpec,
     RotationResult,
     estimate_rotation,
     polar_log_spectrum,
 )
-from fusionodom.estimators.correlation.subpixel import (
+from fusionodom.estimators.correlative.subpixel import (
     SubpixelSettings,
     refine_rotation_peak,
     refine_translation_peak,
 )
-from fusionodom.estimators.correlation.translation import estimate_translation, translation_volume
-from fusionodom.estimators.correlation.warp import rotate_images
-from fusionodom.estimators.correlation.window import prepare_images
+from fusionodom.estimators.correlative.translation import estimate_translation, translation_volume
+from fusionodom.estimators.correlative.warp import rotate_images
+from fusionodom.estimators.correlative.window import prepare_images
 
 __all__ = [
     "MatcherSettings",
