@@ -127,9 +127,13 @@ def main() -> None:
             time_calls(lambda: match_features(f0, scan_features(imgs[1], est.settings),
                                               est.settings), args.repeats * 2))
 
-    for name in list_estimators():
-        kind = "classical" if name in CLASSICAL else "learned/other"
-        put(f"estimator '{name}' {shape} stream, per scan", stream(name, scans, 3), kind)
+    # The learned estimators need a checkpoint: benchmarks/bench_learned.py times them
+    # with models of the profile's architecture (weights do not change the speed).
+    for name in CLASSICAL:
+        put(f"estimator '{name}' {shape} stream, per scan", stream(name, scans, 3), "classical")
+    others = sorted(set(list_estimators()) - set(CLASSICAL) - {"dave"})
+    if others:
+        print(f"not timed here (need options of their own): {', '.join(others)}")
 
     dcfg = DopplerConfig()
     doppler_sizes = [(args.log, scans)]
