@@ -4,8 +4,8 @@ Renders each simulated route once (cached under ``--cache``), then runs the raw
 ``correlative`` matcher in every variant on the same scans, round-robin per pair (so
 the timings share the machine's load), and prints per route and variant the median
 per-frame translation error, the yaw RMS, the median yaw error and the median time per
-scan in a stream (the new scan's image and features + the match; the previous scan's
-are cached):
+scan in a stream, wall and CPU (the new scan's image and features + the match; the
+previous scan's are cached):
 
     .venv/bin/python benchmarks/ablation_matcher.py --routes campus mixed --duration 20
 """
@@ -22,6 +22,8 @@ import torch
 from tqdm import tqdm
 
 from fusionodom.estimators.correlative import CorrelativeEstimator, SubpixelSettings
+from fusionodom.estimators.doppler import DopplerConfig
+from fusionodom.estimators.motion_source import doppler_velocity
 from fusionodom.radar.conditioning import ConditioningSettings
 from fusionodom.radar.deskew import DeskewSettings
 from fusionodom.sim import SensorConfig, simulate_route
@@ -54,6 +56,13 @@ VARIANTS: dict[str, dict] = {
     "default, upsample 64": dict(subpixel=SubpixelSettings(upsample=64)),
     "default, 512 px at 0.25 m/px": dict(cart_pixels=512),
     "default, 1440 angles": dict(n_angles=1440),
+    "default, refine when yaw rate changes > 0.25 °/s": dict(
+        deskew=DeskewSettings(refine_min_yaw_rate_deg_s=0.25)
+    ),
+    "default, refine when yaw rate changes > 1 °/s": dict(
+        deskew=DeskewSettings(refine_min_yaw_rate_deg_s=1.0)
+    ),
+    "default, 2 row-search iterations": dict(deskew=DeskewSettings(iterations=2)),
 }
 
 
@@ -71,18 +80,30 @@ def load(route: str, duration: float, seed: int, cache: Path, artefacts: bool) -
 
 
 def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, float, float, int]]:
-    """Per variant: (median |Δt| m, yaw RMS °, median |Δyaw| °, median s per scan, pairs)."""
+    """Per variant: (median |Δt| m, yaw RMS °, median |Δyaw| °, median wall and CPU s
+    per scan, pairs)."""
     ests = {n: CorrelativeEstimator(**VARIANTS[n]) for n in names}
+    # The de-skew's Doppler velocity fit is made once per scan and shared with the
+    # `doppler` estimator (which the default run has): fit it here, untimed, so that every
+    # variant's time is the matcher's alone (the fit's own cost is printed).
+    fit_s = []
+    for it in items:
+        t0 = time.process_time()
+        doppler_velocity(it.scan, DopplerConfig())
+        fit_s.append(time.process_time() - t0)
+    print(f"Doppler fit (shared, not in the times below): {1e3 * np.median(fit_s):.0f} ms CPU per scan")
     et: dict[str, list] = {n: [] for n in names}
     ey: dict[str, list] = {n: [] for n in names}
     dt: dict[str, list] = {n: [] for n in names}
+    cpu: dict[str, list] = {n: [] for n in names}
     for k in tqdm(range(1, len(items)), desc="pairs", leave=False):
         prev, cur = items[k - 1].scan, items[k].scan
         rel = items[k].truth.relative
         for n in names:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             e = ests[n].estimate(prev, cur)
             dt[n].append(time.perf_counter() - t0)
+            cpu[n].append(time.process_time() - c0)
             if e.valid:
                 et[n].append(np.hypot(*(e.mean[:2] - rel[:2])))
                 ey[n].append(np.rad2deg(np.angle(np.exp(1j * (e.mean[2] - rel[2])))))
@@ -94,6 +115,7 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
             float(np.sqrt(np.mean(y**2))),
             float(np.median(np.abs(y))),
             float(np.median(dt[n][1:])),
+            float(np.median(cpu[n][1:])),
             len(et[n]),
         )
     return out
@@ -121,14 +143,17 @@ def main() -> None:
     names = list(VARIANTS)
     if args.variants is not None:
         names = [names[i] for i in args.variants]
-    print("| route | variant | median Δt (m) | yaw RMS (°) | median Δyaw (°) | ms per scan |")
-    print("|---|---|---|---|---|---|")
+    print(
+        "| route | variant | median Δt (m) | yaw RMS (°) | median Δyaw (°) "
+        "| ms per scan (wall) | ms per scan (CPU) |"
+    )
+    print("|---|---|---|---|---|---|---|")
     for route in args.routes:
         items = load(route, args.duration, args.seed, args.cache, not args.no_artefacts)
         res = evaluate(items, names)
         for n in names:
-            med, yaw, ymed, sec, k = res[n]
-            row = f"{med:.4f} | {yaw:.3f} | {ymed:.3f} | {1e3 * sec:.0f}"
+            med, yaw, ymed, sec, cpu, k = res[n]
+            row = f"{med:.4f} | {yaw:.3f} | {ymed:.3f} | {1e3 * sec:.0f} | {1e3 * cpu:.0f}"
             print(f"| {route} ({k} pairs) | {n} | {row} |")
 
 

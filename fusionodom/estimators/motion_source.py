@@ -3,7 +3,8 @@
 :class:`MotionSource` keeps, per estimator, the twist of its last estimate (the relative
 pose divided by the scan interval, through the SE(2) logarithm) and, for modulated scans,
 asks the Doppler velocity fit of the same scan (:func:`fusionodom.estimators.doppler.
-scan_velocity`). The yaw rate always comes from the last estimate: Doppler does not
+scan_velocity`, made once per scan and shared with a ``doppler`` estimator of the same
+configuration). The yaw rate always comes from the last estimate: Doppler does not
 observe it.
 """
 
@@ -15,11 +16,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
-from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
+from fusionodom.estimators.doppler import DopplerConfig, VelocityFit, scan_velocity
+from fusionodom.estimators.scan_cache import shared_scan_value
 from fusionodom.geometry import log
 from fusionodom.radar.deskew import DeskewSettings
 
-__all__ = ["MotionSource"]
+__all__ = ["MotionSource", "doppler_velocity"]
+
+
+def doppler_velocity(scan: RadarScan, config: DopplerConfig) -> VelocityFit:
+    """The Doppler velocity fit of ``scan`` under ``config``, computed once per scan.
+
+    Shared with the ``doppler`` estimator (same key): when both run on a scan with the
+    same configuration, the fit is made once.
+    """
+    return shared_scan_value(
+        scan, ("doppler.scan_velocity", config), lambda s: scan_velocity(s, config)
+    )
 
 
 class MotionSource:
@@ -54,7 +67,7 @@ class MotionSource:
             return None
         src, tw = "none", None
         if s.velocity_source in ("auto", "doppler") and scan.has_doppler:
-            fit = scan_velocity(scan, self.doppler)
+            fit = doppler_velocity(scan, self.doppler)
             if fit.valid:
                 w = 0.0 if self._last is None else float(self._last[2])
                 src, tw = "doppler", np.array([fit.v[0], fit.v[1], w])
@@ -67,6 +80,19 @@ class MotionSource:
         if len(self._used) > 16:
             self._used.pop(next(iter(self._used)))
         return tw
+
+    def needs_refine(self, pose: NDArray[np.float64], dt_s: float, scan: RadarScan) -> bool:
+        """Whether ``scan`` should be re-imaged after the estimate ``pose`` over ``dt_s``.
+
+        Yes when it was imaged without a Doppler velocity or a yaw rate, or when the
+        estimate's yaw rate differs from the one used by more than
+        ``refine_min_yaw_rate_deg_s``.
+        """
+        src, tw = self._used.get(int(scan.timestamp), ("none", None))
+        if src != "doppler" or self.cold(scan) or not (dt_s > 0 and np.all(np.isfinite(pose))):
+            return True
+        w = float(log(pose)[2]) / dt_s
+        return bool(abs(np.rad2deg(w - tw[2])) > self.settings.refine_min_yaw_rate_deg_s)
 
     def cold(self, scan: RadarScan) -> bool:
         """Whether ``scan`` was compensated before any estimate (no yaw rate known)."""

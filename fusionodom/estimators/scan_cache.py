@@ -15,7 +15,7 @@ from typing import Generic, TypeVar
 from fusionodom.core import RadarScan
 from fusionodom.core.lru import LRUCache
 
-__all__ = ["ScanCache"]
+__all__ = ["ScanCache", "shared_scan_value"]
 
 V = TypeVar("V")
 
@@ -59,3 +59,20 @@ class ScanCache(Generic[V]):
 
     def __len__(self) -> int:
         return len(self._lru)
+
+
+_SHARED: ScanCache = ScanCache(16)
+
+
+def shared_scan_value(scan: RadarScan, key: object, compute: Callable[[RadarScan], V]) -> V:
+    """A per-scan value shared by every estimator in the process, e.g. a Doppler fit.
+
+    Two estimators that need the same quantity of the same scan (the ``doppler``
+    estimator's velocity fit and the ``correlative`` de-skew's) compute it once:
+    values are stored per scan object and ``key`` (hashable: what is computed and
+    with which configuration), for the last few scans.
+    """
+    values: dict = _SHARED.get(scan, lambda s: {})
+    if key not in values:
+        values[key] = compute(scan)
+    return values[key]

@@ -71,6 +71,11 @@ class DeskewSettings:
         refine: one more pass: re-image the current scan with the twist of the new
             estimate (its yaw rate; Doppler's linear velocity where available) and match
             again (about doubles the per-scan cost).
+        refine_min_yaw_rate_deg_s: refine only when the new estimate's yaw rate differs
+            from the one the current scan was imaged with by more than this (°/s; a yaw
+            rate off by δ turns the image by about δ·T/2 over a sweep of T s); scans
+            imaged without Doppler velocity or before any estimate always refine. 0:
+            always refine.
         iterations: fixed-point iterations of the row search (2–3 suffice).
     """
 
@@ -78,6 +83,7 @@ class DeskewSettings:
     doppler_shift: bool = True
     velocity_source: str = "auto"
     refine: bool = True
+    refine_min_yaw_rate_deg_s: float = 0.0
     iterations: int = 3
 
     def __post_init__(self) -> None:
@@ -85,6 +91,12 @@ class DeskewSettings:
             raise ConfigError(
                 f"deskew velocity_source must be one of {', '.join(VELOCITY_SOURCES)}; "
                 f"got {self.velocity_source!r}"
+            )
+        w = self.refine_min_yaw_rate_deg_s
+        if not (np.isfinite(w) and w >= 0):
+            raise ConfigError(
+                "deskew refine_min_yaw_rate_deg_s must be >= 0 °/s, got "
+                f"{self.refine_min_yaw_rate_deg_s!r}"
             )
         if not (isinstance(self.iterations, int) and 1 <= self.iterations <= 10):
             raise ConfigError(

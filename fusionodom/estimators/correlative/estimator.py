@@ -40,7 +40,6 @@ from typing import Any
 import numpy as np
 import torch
 from numpy.typing import NDArray
-from scipy.ndimage import uniform_filter1d
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
@@ -57,7 +56,7 @@ from fusionodom.estimators.learned import mask_from_checkpoint, resolve_device
 from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.radar.cartesian import CartesianGeometry, polar_rows_to_cartesian
-from fusionodom.radar.conditioning import ConditioningSettings, condition_polar, decimate_bins
+from fusionodom.radar.conditioning import ConditioningSettings, box_decimate, condition_polar
 from fusionodom.radar.deskew import DeskewSettings, compensate_rows
 from fusionodom.radar.doppler_split import channel_rows
 from fusionodom.registry import register_estimator
@@ -66,7 +65,9 @@ __all__ = [
     "CORRELATIVE_MODES",
     "CorrelativeConfig",
     "CorrelativeEstimator",
+    "ConditionedPolar",
     "MaskHook",
+    "conditioned_polar",
     "scan_image",
 ]
 
@@ -243,41 +244,79 @@ def _rows_for_mode(scan: RadarScan, mode: str) -> list[NDArray[np.intp]]:
     return [up, down]
 
 
+@dataclass(frozen=True, eq=False)
+class ConditionedPolar:
+    """A scan's polar rows as the Cartesian projection takes them.
+
+    What does not depend on the twist (anti-aliased, decimated, conditioned), so it is
+    computed once per scan and reused by the refinement pass.
+
+    Attributes:
+        rows: ``(A, B')`` float rows.
+        bin_size_m: size of ``rows``' range bins (m).
+        range_offset_m: range of bin 0's lower edge (m).
+    """
+
+    rows: NDArray[np.floating]
+    bin_size_m: float
+    range_offset_m: float
+
+
+def conditioned_polar(
+    scan: RadarScan, config: CorrelativeConfig, compensate: bool
+) -> ConditionedPolar:
+    """The polar rows of ``scan`` that :func:`scan_image` projects.
+
+    Args:
+        scan: the scan.
+        config: the estimator's configuration (anti-aliasing, conditioning).
+        compensate: whether the image will be motion compensated (the rows are then
+            decimated as for conditioning).
+    """
+    polar = scan.power_float
+    bin_m, offset_m = scan.bin_size_m, scan.range_offset_m
+    k = int(round(config.resolution_m / scan.bin_size_m)) if config.antialias_range else 1
+    # Bins averaged over a pixel need no more than two samples per pixel: conditioning
+    # and compensation then work on 1/s of the bins (s ≈ 5 at 0.5 m/px), and only those
+    # samples of the box average are computed.
+    s = max(1, k // 2) if (config.conditioning.enabled or compensate) else 1
+    if k > 1 or s > 1:
+        polar, bin_m, offset_m = box_decimate(polar, bin_m, offset_m, k, s)
+    if config.conditioning.enabled or compensate:
+        ranges = offset_m + (np.arange(polar.shape[1]) + 0.5) * bin_m
+        polar = condition_polar(polar, ranges, config.conditioning, bins_per_sample=s)
+    return ConditionedPolar(polar, bin_m, offset_m)
+
+
 def scan_image(
-    scan: RadarScan, config: CorrelativeConfig, twist: NDArray[np.float64] | None = None
+    scan: RadarScan,
+    config: CorrelativeConfig,
+    twist: NDArray[np.float64] | None = None,
+    polar: ConditionedPolar | None = None,
 ) -> NDArray[np.float32]:
     """The ``(C, N, N)`` Cartesian image of ``scan`` for ``config.mode`` (values in [0, 1]).
 
     With a body ``twist`` ``(v_x, v_y, ω)`` (m/s, rad/s) and ``config.deskew`` on, every
     azimuth is de-skewed to ``scan.timestamp`` and its ±βu range shift undone
-    (:func:`fusionodom.radar.deskew.compensated_cartesian`).
+    (:func:`fusionodom.radar.deskew.compensated_cartesian`). ``polar``: the scan's
+    :func:`conditioned_polar` when already computed (with the same ``compensate``).
 
     Raises:
         EstimatorError: ``2-channel-doppler`` on a scan without modulation.
     """
     geo = config.geometry
-    polar = scan.power_float
-    bin_m, offset_m = scan.bin_size_m, scan.range_offset_m
     compensate = twist is not None and config.deskew.active
-    k = int(round(config.resolution_m / scan.bin_size_m)) if config.antialias_range else 1
-    if k > 1:
-        polar = uniform_filter1d(polar, size=k, axis=1, mode="nearest")
-    s = 1
-    if config.conditioning.enabled or compensate:
-        # Bins averaged over a pixel need no more than two samples per pixel: conditioning
-        # and compensation then work on 1/s of the bins (s ≈ 5 at 0.5 m/px).
-        s = max(1, k // 2)
-        polar, bin_m, offset_m = decimate_bins(polar, bin_m, offset_m, s)
-        ranges = offset_m + (np.arange(polar.shape[1]) + 0.5) * bin_m
-        polar = condition_polar(polar, ranges, config.conditioning, bins_per_sample=s)
+    if polar is None:
+        polar = conditioned_polar(scan, config, compensate)
+    rows_all, bin_m, offset_m = polar.rows, polar.bin_size_m, polar.range_offset_m
     if compensate:
         chans = [
-            compensate_rows(scan, polar, rows, geo, twist, config.deskew, bin_m, offset_m)
+            compensate_rows(scan, rows_all, rows, geo, twist, config.deskew, bin_m, offset_m)
             for rows in _rows_for_mode(scan, config.mode)
         ]
     else:
         chans = [
-            polar_rows_to_cartesian(polar[rows], scan.azimuths[rows], bin_m, offset_m, geo)
+            polar_rows_to_cartesian(rows_all[rows], scan.azimuths[rows], bin_m, offset_m, geo)
             for rows in _rows_for_mode(scan, config.mode)
         ]
     return np.stack(chans).astype(np.float32, copy=False)
@@ -327,6 +366,10 @@ class CorrelativeEstimator:
         self.settings = self.config.matcher_settings()
         self.matcher = MaskedMatcher(self.settings, mask)
         self._cache: ScanCache[ScanFeatures | str] = ScanCache(self.config.cache_size)
+        #: conditioned polar rows per scan: the refinement re-images from them
+        self._polar: ScanCache[dict[bool, ConditionedPolar]] = ScanCache(
+            max(self.config.cache_size, 2)
+        )
         self._motion = MotionSource(self.config.deskew)
         #: current scan → previous scan whose pair refined its cached features
         self._refined: dict[int, int] = {}
@@ -337,7 +380,13 @@ class CorrelativeEstimator:
         if self.config.mode == "2-channel-doppler" and not scan.has_doppler:
             return f"scan {scan.timestamp} has no up/down modulation (2-channel-doppler mode)"
         twist = self._motion.twist(scan)
-        img = torch.from_numpy(scan_image(scan, self.config, twist)).to(self.device)[None]
+        compensate = twist is not None and self.config.deskew.active
+        polars = self._polar.get(scan, lambda s: {})  # by `compensate` (decimation differs)
+        if compensate not in polars:
+            polars[compensate] = conditioned_polar(scan, self.config, compensate)
+        polar = polars[compensate]
+        img = torch.from_numpy(scan_image(scan, self.config, twist, polar))
+        img = img.to(self.device)[None]
         # The network runs in inference mode; the matcher in no_grad only: its lazily
         # built tables are cached module-wide and must stay usable by autograd later.
         with torch.inference_mode():
@@ -362,8 +411,14 @@ class CorrelativeEstimator:
             dt = (current.timestamp - previous.timestamp) * 1e-6
             pair = (int(previous.timestamp), int(current.timestamp))
             refined = self._refined.get(pair[1]) == pair[0]  # cached from an earlier call
-            if self.config.deskew.active and self.config.deskew.refine and not refined:
-                self._motion.observe(res.pose[0].double().cpu().numpy(), dt, current)
+            first = res.pose[0].double().cpu().numpy()
+            if (
+                self.config.deskew.active
+                and self.config.deskew.refine
+                and not refined
+                and self._motion.needs_refine(first, dt, current)
+            ):
+                self._motion.observe(first, dt, current)
                 if self._motion.cold(previous):
                     # A cold start: the previous scan was imaged without a yaw rate; the
                     # same twist serves both (the pair's motion) so that they agree.

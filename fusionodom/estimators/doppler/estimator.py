@@ -42,7 +42,7 @@ from fusionodom.errors import ConfigError
 from fusionodom.estimators.doppler.fit import FitSettings, VelocityFit, fit_body_velocity
 from fusionodom.estimators.doppler.interval import integrate_interval
 from fusionodom.estimators.doppler.radial import RadialSettings, radial_velocities
-from fusionodom.estimators.scan_cache import ScanCache
+from fusionodom.estimators.scan_cache import ScanCache, shared_scan_value
 from fusionodom.registry import register_estimator
 
 __all__ = ["DopplerConfig", "DopplerEstimator", "scan_velocity"]
@@ -159,7 +159,11 @@ class DopplerEstimator:
 
     def velocity(self, scan: RadarScan) -> VelocityFit:
         """The (cached) velocity fit of ``scan``."""
-        return self._cache.get(scan, lambda s: scan_velocity(s, self.config))
+        # Shared per scan with the correlative de-skew, which fits the same velocity.
+        key = ("doppler.scan_velocity", self.config)
+        return self._cache.get(
+            scan, lambda s: shared_scan_value(s, key, lambda x: scan_velocity(x, self.config))
+        )
 
     def _outlier_fraction(self, *fits: VelocityFit) -> float:
         used = [f for f in fits if f.valid and f.measurements > 0]
