@@ -40,7 +40,7 @@ VARIANTS: dict[str, dict] = {
     "+ conditioning": dict(subpixel=QUAD, deskew=NO_DESKEW),
     "+ conditioning + sub-pixel": dict(deskew=NO_DESKEW),
     "+ conditioning + sub-pixel + de-skew": dict(deskew=DeskewSettings(refine=False)),
-    "default (all three, refine pass)": {},
+    "default (all three, refine when yaw rate changes > 0.25 °/s)": {},
     "default − conditioning": dict(conditioning=RAW),
     "default − sub-pixel": dict(subpixel=QUAD),
     "default − de-skew": dict(deskew=NO_DESKEW),
@@ -56,9 +56,7 @@ VARIANTS: dict[str, dict] = {
     "default, upsample 64": dict(subpixel=SubpixelSettings(upsample=64)),
     "default, 512 px at 0.25 m/px": dict(cart_pixels=512),
     "default, 1440 angles": dict(n_angles=1440),
-    "default, refine when yaw rate changes > 0.25 °/s": dict(
-        deskew=DeskewSettings(refine_min_yaw_rate_deg_s=0.25)
-    ),
+    "default, always refine": dict(deskew=DeskewSettings(refine_min_yaw_rate_deg_s=0.0)),
     "default, refine when yaw rate changes > 1 °/s": dict(
         deskew=DeskewSettings(refine_min_yaw_rate_deg_s=1.0)
     ),
@@ -88,10 +86,12 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
     # variant's time is the matcher's alone (the fit's own cost is printed).
     fit_s = []
     for it in items:
+        _ = it.scan.power_float  # cached on the scan: not the first variant's cost
         t0 = time.process_time()
         doppler_velocity(it.scan, DopplerConfig())
         fit_s.append(time.process_time() - t0)
-    print(f"Doppler fit (shared, not in the times below): {1e3 * np.median(fit_s):.0f} ms CPU per scan")
+    ms = 1e3 * np.median(fit_s)
+    print(f"Doppler fit (shared, not in the times below): {ms:.0f} ms CPU per scan")
     et: dict[str, list] = {n: [] for n in names}
     ey: dict[str, list] = {n: [] for n in names}
     dt: dict[str, list] = {n: [] for n in names}

@@ -75,7 +75,9 @@ class DeskewSettings:
             from the one the current scan was imaged with by more than this (°/s; a yaw
             rate off by δ turns the image by about δ·T/2 over a sweep of T s); scans
             imaged without Doppler velocity or before any estimate always refine. 0:
-            always refine.
+            always refine. Default 0.25 °/s: on simulated campus and mixed routes (seed 2)
+            the same accuracy as always refining at about two thirds of the matcher's
+            time (docs/estimators.md).
         iterations: fixed-point iterations of the row search (2–3 suffice).
     """
 
@@ -83,7 +85,7 @@ class DeskewSettings:
     doppler_shift: bool = True
     velocity_source: str = "auto"
     refine: bool = True
-    refine_min_yaw_rate_deg_s: float = 0.0
+    refine_min_yaw_rate_deg_s: float = 0.25
     iterations: int = 3
 
     def __post_init__(self) -> None:
