@@ -10,6 +10,7 @@ from synthetic_radar import render_scan, rich_scene
 import fusionodom.estimators.doppler.estimator as doppler_module
 from fusionodom.estimators.correlative import CorrelativeEstimator
 from fusionodom.estimators.doppler import DopplerEstimator
+from fusionodom.geometry import log
 from fusionodom.radar.conditioning import box_decimate
 from fusionodom.radar.deskew import DeskewSettings
 
@@ -52,3 +53,23 @@ def test_doppler_fit_is_made_once_per_scan_for_both_estimators(monkeypatch):
     assert sorted(calls) == sorted({int(a.timestamp), int(b.timestamp)})
     # the de-skew used the same velocity the doppler estimator reports
     assert e.info["deskew_vx"] == pytest.approx(d.info["vx"])
+
+
+@pytest.mark.parametrize("fused_prior", [True, False])
+def test_fused_pose_sets_the_next_scans_yaw_rate(fused_prior):
+    """observe_fused (the pipeline hook) replaces the matcher's own twist prediction."""
+    kw = dict(body_velocity=(8.0, 0.0), yaw_rate=0.4, chirp="even_up", distort=True)
+    sc = rich_scene(6)
+    poses = [np.zeros(3), np.array([2.0, 0.0, 0.1]), np.array([3.99, 0.2, 0.2])]
+    scans = [
+        render_scan(sc, p, t0=T0 + 250_000 * i, seed=i, **kw) for i, p in enumerate(poses)
+    ]
+    est = CorrelativeEstimator(
+        cart_resolution_m=0.25, deskew=DeskewSettings(refine=False, fused_prior=fused_prior)
+    )
+    own = est.estimate(scans[0], scans[1])
+    fused = np.array([2.0, 0.0, 0.05])  # a fused pose that disagrees in yaw
+    est.observe_fused(scans[0], scans[1], fused, 0.25)
+    nxt = est.estimate(scans[1], scans[2])
+    expected = (log(fused) if fused_prior else log(own.mean))[2] / 0.25
+    assert nxt.info["deskew_yaw_rate"] == pytest.approx(expected, rel=1e-9)

@@ -187,3 +187,23 @@ def test_option_of_the_wrong_type_is_a_config_error(cfg, owner):
     # A JSON number where a tuple is expected raised a bare TypeError while validating.
     with pytest.raises(ConfigError, match=owner):
         Pipeline.from_config(cfg)
+
+
+class _Listening(Oracle):
+    """An oracle that records the fused poses the pipeline hands back."""
+
+    def __init__(self, table):
+        super().__init__(table)
+        self.heard = []
+
+    def observe_fused(self, previous, current, relative, dt):
+        self.heard.append((int(previous.timestamp), int(current.timestamp), relative.copy(), dt))
+
+
+def test_estimators_hear_the_fused_pose_of_each_pair(tmp_path, scan_factory):
+    log, table, ts = _log(tmp_path, scan_factory)
+    est = _Listening(table)
+    Pipeline(estimators={"oracle": est}, fuser=First()).run(log, progress=False)
+    assert [(a, b) for a, b, _, _ in est.heard] == list(zip(ts[:-1].tolist(), ts[1:].tolist(), strict=True))
+    np.testing.assert_allclose([r for _, _, r, _ in est.heard], REL, atol=1e-12)
+    np.testing.assert_allclose([d for *_, d in est.heard], np.diff(ts) * 1e-6)

@@ -207,6 +207,12 @@ class Pipeline:
         timing["fuser"] = time.perf_counter() - t0
 
         matched, filled = self._fill(fused, dt)
+        for est in self.estimators.values():
+            # Optional hook: estimators that predict motion (the correlative de-skew's
+            # yaw rate) take the fused pose of this pair for the next scan.
+            observe_fused = getattr(est, "observe_fused", None)
+            if callable(observe_fused):
+                observe_fused(prev, scan, matched, dt)
         # Output relative to the last *output* scan (a skipped scan may lie between).
         relative = compose(inverse(self._pending), matched)
         self._velocity = matched / dt

@@ -78,6 +78,9 @@ class DeskewSettings:
             always refine. Default 0.25 °/s: on simulated campus and mixed routes (seed 2)
             the same accuracy as always refining at about two thirds of the matcher's
             time (docs/estimators.md).
+        fused_prior: in a pipeline, predict the next scan's twist from the *fused*
+            estimate of the last pair (the pipeline calls
+            ``CorrelativeEstimator.observe_fused``) rather than from the matcher's own.
         iterations: fixed-point iterations of the row search (2–3 suffice).
     """
 
@@ -86,6 +89,7 @@ class DeskewSettings:
     velocity_source: str = "auto"
     refine: bool = True
     refine_min_yaw_rate_deg_s: float = 0.25
+    fused_prior: bool = True
     iterations: int = 3
 
     def __post_init__(self) -> None:

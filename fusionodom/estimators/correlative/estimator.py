@@ -438,6 +438,18 @@ class CorrelativeEstimator:
         self._motion.observe(est.mean, dt, current)
         return est
 
+    def observe_fused(
+        self, previous: RadarScan, current: RadarScan, relative: NDArray[np.float64], dt_s: float
+    ) -> None:
+        """Pipeline hook: the fused pose of ``current`` in ``previous``'s frame.
+
+        With ``deskew.fused_prior`` on, its twist (``log(relative) / dt_s``) replaces the
+        matcher's own estimate as the prediction the next scan is de-skewed with (the
+        issue's "previous fused estimate" velocity source).
+        """
+        if self.config.deskew.active and self.config.deskew.fused_prior:
+            self._motion.observe(np.asarray(relative, dtype=np.float64), dt_s, current)
+
     def _to_estimate(self, res: Any, extra: dict[str, Any]) -> Estimate:
         cfg = self.config
         pose = res.pose[0].double().cpu().numpy()
