@@ -204,6 +204,7 @@ def test_estimators_hear_the_fused_pose_of_each_pair(tmp_path, scan_factory):
     log, table, ts = _log(tmp_path, scan_factory)
     est = _Listening(table)
     Pipeline(estimators={"oracle": est}, fuser=First()).run(log, progress=False)
-    assert [(a, b) for a, b, _, _ in est.heard] == list(zip(ts[:-1].tolist(), ts[1:].tolist(), strict=True))
+    pairs = list(zip(ts[:-1].tolist(), ts[1:].tolist(), strict=True))
+    assert [(a, b) for a, b, _, _ in est.heard] == pairs
     np.testing.assert_allclose([r for _, _, r, _ in est.heard], REL, atol=1e-12)
     np.testing.assert_allclose([d for *_, d in est.heard], np.diff(ts) * 1e-6)
