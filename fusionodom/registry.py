@@ -10,7 +10,8 @@ arguments go to the class constructor, which takes its typed config fields
 keyword-only.
 
 Built-in components are registered *lazily*, as ``"module:attribute"`` strings
-(``ESTIMATORS.register_lazy("doppler", "fusionodom.estimators.doppler.estimator:DopplerEstimator")``),
+(``ESTIMATORS.register_lazy("doppler",
+"fusionodom.estimators.doppler.estimator:DopplerEstimator")``),
 so ``import fusionodom`` lists every name without importing torch, GTSAM or filterpy;
 the module is imported the first time the name is looked up. When that module's
 decorator then runs, it fills in the lazy entry instead of clashing with it.
