@@ -11,27 +11,7 @@ import sys as _sys
 
 import fusionodom.estimators  # noqa: F401  (lazy registration)
 import fusionodom.fusers  # noqa: F401  (lazy registration)
-from fusionodom.errors import (
-    ConfigError,
-    EstimateError,
-    EstimatorError,
-    FusionOdomError,
-    LogFormatError,
-    MissingDependencyError,
-    OutputExistsError,
-    RegistryError,
-    ScanOrderError,
-    SimulationError,
-)
-from fusionodom.registry import (
-    create_estimator,
-    create_fuser,
-    lazy_attributes,
-    list_estimators,
-    list_fusers,
-    register_estimator,
-    register_fuser,
-)
+from fusionodom.registry import lazy_exports
 
 if "gymnasium" in _sys.modules:  # registering costs nothing once Gymnasium is loaded
     import fusionodom.envs  # noqa: F401
@@ -39,47 +19,29 @@ if "gymnasium" in _sys.modules:  # registering costs nothing once Gymnasium is l
 __version__ = "0.1.0"
 
 _LAZY = {
-    "Estimate": ".core",
-    "RadarScan": ".core",
-    "ScoreGrid1D": ".core",
-    "ScoreGrid2D": ".core",
-    "LogWriter": ".io",
-    "RadarConfig": ".io",
-    "RadarLog": ".io",
-    "Pipeline": ".pipeline",
-    "PipelineConfig": ".pipeline",
-    "PipelineStep": ".pipeline",
-    "Trajectory": ".pipeline",
+    ".core": ("Estimate", "RadarScan", "ScoreGrid1D", "ScoreGrid2D"),
+    ".errors": (
+        "ConfigError",
+        "EstimateError",
+        "EstimatorError",
+        "FusionOdomError",
+        "LogFormatError",
+        "MissingDependencyError",
+        "OutputExistsError",
+        "RegistryError",
+        "ScanOrderError",
+        "SimulationError",
+    ),
+    ".io": ("LogWriter", "RadarConfig", "RadarLog"),
+    ".pipeline": ("Pipeline", "PipelineConfig", "PipelineStep", "Trajectory"),
+    ".registry": (
+        "create_estimator",
+        "create_fuser",
+        "list_estimators",
+        "list_fusers",
+        "register_estimator",
+        "register_fuser",
+    ),
 }
-__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
-del lazy_attributes
-
-__all__ = [
-    "ConfigError",
-    "Estimate",
-    "EstimateError",
-    "EstimatorError",
-    "FusionOdomError",
-    "LogFormatError",
-    "LogWriter",
-    "MissingDependencyError",
-    "OutputExistsError",
-    "Pipeline",
-    "PipelineConfig",
-    "PipelineStep",
-    "RadarConfig",
-    "RadarLog",
-    "RadarScan",
-    "RegistryError",
-    "ScoreGrid1D",
-    "ScoreGrid2D",
-    "ScanOrderError",
-    "SimulationError",
-    "Trajectory",
-    "create_estimator",
-    "create_fuser",
-    "list_estimators",
-    "list_fusers",
-    "register_estimator",
-    "register_fuser",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _LAZY)
+del lazy_exports

@@ -10,11 +10,11 @@ arguments go to the class constructor, which takes its typed config fields
 keyword-only.
 
 Built-in components are registered *lazily*, as ``"module:attribute"`` strings
-(``ESTIMATORS.register_lazy("doppler", "fusionodom.estimators.doppler.estimator:DopplerEstimator")``),
+(``ESTIMATORS.register_lazy("dave", "fusionodom.estimators.dave:DaveEstimator")``),
 so ``import fusionodom`` lists every name without importing torch, GTSAM or filterpy;
 the module is imported the first time the name is looked up. When that module's
 decorator then runs, it fills in the lazy entry instead of clashing with it.
-:func:`lazy_attributes` gives packages the same deferred loading for their public
+:func:`lazy_exports` gives packages the same deferred loading for their public
 names (PEP 562 module ``__getattr__``).
 """
 
@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import difflib
 import importlib
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any, TypeVar
 
 from fusionodom.errors import MissingDependencyError, RegistryError
@@ -36,7 +36,7 @@ __all__ = [
     "list_estimators",
     "list_fusers",
     "load_entry",
-    "lazy_attributes",
+    "lazy_exports",
     "ESTIMATORS",
     "FUSERS",
 ]
@@ -199,33 +199,34 @@ def _set_registered_name(factory: object, name: str) -> None:
             pass
 
 
-def lazy_attributes(
-    package: str, table: Mapping[str, str]
-) -> tuple[Callable[[str], Any], Callable[[], list[str]]]:
-    """A PEP 562 ``(__getattr__, __dir__)`` pair loading ``table[name]`` on first access.
+def lazy_exports(
+    package: str, table: Mapping[str, Sequence[str]], *, eager: Sequence[str] = ()
+) -> tuple[Callable[[str], Any], Callable[[], list[str]], list[str]]:
+    """A PEP 562 ``(__getattr__, __dir__, __all__)`` triple loading names on first access.
 
-    ``table`` maps a public name to the submodule that defines it (relative names such
-    as ``".pipeline"`` are resolved against ``package``). Use in a package's
-    ``__init__``::
+    ``table`` maps a submodule (relative names such as ``".pipeline"`` are resolved
+    against ``package``) to the public names it defines; each name is written once, and
+    ``__all__`` is every name in ``table`` plus the ``eager`` ones the package defines
+    itself. Use in a package's ``__init__``::
 
-        __getattr__, __dir__ = lazy_attributes(__name__, {"Pipeline": ".pipeline"})
+        __getattr__, __dir__, __all__ = lazy_exports(__name__, {".pipeline": ("Pipeline",)})
     """
     module = importlib.import_module(package)
+    where = {name: sub for sub, names in table.items() for name in names}
 
     def __getattr__(name: str) -> Any:  # noqa: N807
         try:
-            where = table[name]
+            sub = where[name]
         except KeyError:
             raise AttributeError(f"module {package!r} has no attribute {name!r}") from None
-        target = importlib.import_module(where, package)
-        value = getattr(target, name)
+        value = getattr(importlib.import_module(sub, package), name)
         setattr(module, name, value)  # later look-ups skip __getattr__
         return value
 
     def __dir__() -> list[str]:  # noqa: N807
-        return sorted(set(vars(module)) | set(table))
+        return sorted(set(vars(module)) | set(where))
 
-    return __getattr__, __dir__
+    return __getattr__, __dir__, sorted({*where, *eager})
 
 
 ESTIMATORS = Registry("estimator")

@@ -76,7 +76,9 @@ def test_lazy_entry_is_filled_by_the_modules_own_decorator():
 
 def test_lazy_registry_entries_keep_close_match_errors():
     r = Registry("estimator")
-    r.register_lazy("correlative", "fusionodom.estimators.correlative.estimator:CorrelativeEstimator")
+    r.register_lazy(
+        "correlative", "fusionodom.estimators.correlative.estimator:CorrelativeEstimator"
+    )
     r.register_lazy("doppler", "fusionodom.estimators.doppler.estimator:DopplerEstimator")
     assert r.names() == ["correlative", "doppler"]
     assert not r.is_loaded("doppler")

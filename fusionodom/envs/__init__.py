@@ -11,7 +11,7 @@ are loaded on first use of a name below.
 
 import gymnasium
 
-from fusionodom.registry import lazy_attributes
+from fusionodom.registry import lazy_exports
 
 #: The registered Gymnasium id.
 ENV_ID = "fusionodom/RadarReplay-v0"
@@ -20,41 +20,11 @@ if ENV_ID not in gymnasium.registry:
     gymnasium.register(id=ENV_ID, entry_point="fusionodom.envs.replay:RadarReplayEnv")
 
 _LAZY = {
-    "InvalidActionError": ".action",
-    "action_scale": ".action",
-    "decode_action": ".action",
-    "encode_pose": ".action",
-    "PipelineAgent": ".agent",
-    "scan_of": ".agent",
-    "DT_MAX_S": ".observation",
-    "FORMS": ".observation",
-    "ObservationConfig": ".observation",
-    "FIRST_SCAN_REASON": ".replay",
-    "RESET_OPTIONS": ".replay",
-    "RadarReplayEnv": ".replay",
-    "RewardConfig": ".reward",
-    "pose_error": ".reward",
-    "reward_of": ".reward",
-    "EpisodeTrack": ".track",
+    ".action": ("InvalidActionError", "action_scale", "decode_action", "encode_pose"),
+    ".agent": ("PipelineAgent", "scan_of"),
+    ".observation": ("DT_MAX_S", "FORMS", "ObservationConfig"),
+    ".replay": ("FIRST_SCAN_REASON", "RESET_OPTIONS", "RadarReplayEnv"),
+    ".reward": ("RewardConfig", "pose_error", "reward_of"),
+    ".track": ("EpisodeTrack",),
 }
-__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
-
-__all__ = [
-    "DT_MAX_S",
-    "ENV_ID",
-    "FIRST_SCAN_REASON",
-    "FORMS",
-    "EpisodeTrack",
-    "InvalidActionError",
-    "ObservationConfig",
-    "PipelineAgent",
-    "RESET_OPTIONS",
-    "RadarReplayEnv",
-    "RewardConfig",
-    "action_scale",
-    "decode_action",
-    "encode_pose",
-    "pose_error",
-    "reward_of",
-    "scan_of",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _LAZY, eager=("ENV_ID",))

@@ -8,7 +8,7 @@ modules (and torch) are imported when an estimator is first created or one of th
 names below is first accessed.
 """
 
-from fusionodom.registry import ESTIMATORS, lazy_attributes
+from fusionodom.registry import ESTIMATORS, lazy_exports
 
 #: Built-in estimators: registry name -> "module:class".
 BUILTIN_ESTIMATORS = {
@@ -19,23 +19,9 @@ BUILTIN_ESTIMATORS = {
 ESTIMATORS.register_lazy_table(BUILTIN_ESTIMATORS)
 
 _LAZY = {
-    "Estimator": ".base",
-    "CorrelativeConfig": ".correlative",
-    "CorrelativeEstimator": ".correlative",
-    "DaveConfig": ".dave",
-    "DaveEstimator": ".dave",
-    "DopplerConfig": ".doppler",
-    "DopplerEstimator": ".doppler",
+    ".base": ("Estimator",),
+    ".correlative": ("CorrelativeConfig", "CorrelativeEstimator"),
+    ".dave": ("DaveConfig", "DaveEstimator"),
+    ".doppler": ("DopplerConfig", "DopplerEstimator"),
 }
-__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
-
-__all__ = [
-    "BUILTIN_ESTIMATORS",
-    "CorrelativeConfig",
-    "CorrelativeEstimator",
-    "DaveConfig",
-    "DaveEstimator",
-    "DopplerConfig",
-    "DopplerEstimator",
-    "Estimator",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _LAZY, eager=("BUILTIN_ESTIMATORS",))

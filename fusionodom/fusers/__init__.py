@@ -6,7 +6,7 @@ and ``none`` (pass one estimator through) as lazy registry entries: filterpy and
 are imported only when their fuser is first created or its class first accessed.
 """
 
-from fusionodom.registry import FUSERS, lazy_attributes
+from fusionodom.registry import FUSERS, lazy_exports
 
 #: Built-in fusers: registry name -> "module:class".
 BUILTIN_FUSERS = {
@@ -18,27 +18,10 @@ BUILTIN_FUSERS = {
 FUSERS.register_lazy_table(BUILTIN_FUSERS)
 
 _LAZY = {
-    "Fuser": ".base",
-    "KalmanConfig": ".kalman",
-    "KalmanFuser": ".kalman",
-    "PassthroughConfig": ".passthrough",
-    "PassthroughFuser": ".passthrough",
-    "PoseGraphConfig": ".pose_graph",
-    "PoseGraphFuser": ".pose_graph",
-    "SoftmaxConfig": ".softmax",
-    "SoftmaxFuser": ".softmax",
+    ".base": ("Fuser",),
+    ".kalman": ("KalmanConfig", "KalmanFuser"),
+    ".passthrough": ("PassthroughConfig", "PassthroughFuser"),
+    ".pose_graph": ("PoseGraphConfig", "PoseGraphFuser"),
+    ".softmax": ("SoftmaxConfig", "SoftmaxFuser"),
 }
-__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
-
-__all__ = [
-    "BUILTIN_FUSERS",
-    "Fuser",
-    "KalmanConfig",
-    "KalmanFuser",
-    "PassthroughConfig",
-    "PassthroughFuser",
-    "PoseGraphConfig",
-    "PoseGraphFuser",
-    "SoftmaxConfig",
-    "SoftmaxFuser",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _LAZY, eager=("BUILTIN_FUSERS",))

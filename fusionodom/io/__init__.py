@@ -5,59 +5,29 @@ Names are loaded on first access (PEP 562), so importing the package stays cheap
 OpenCV is imported with the PNG codec.
 """
 
-from fusionodom.registry import lazy_attributes
+from fusionodom.registry import lazy_exports
 
 _LAZY = {
-    "read_boreas_radar_poses": ".boreas_poses",
-    "CHIRP_CONVENTIONS": ".config",
-    "RadarConfig": ".config",
-    "PRESETS": ".datasets",
-    "DatasetPreset": ".datasets",
-    "resolve_radar_config": ".datasets",
-    "OdometryTable": ".ground_truth",
-    "VelocityTable": ".ground_truth",
-    "read_odometry_csv": ".ground_truth",
-    "read_velocity_csv": ".ground_truth",
-    "write_odometry_csv": ".ground_truth",
-    "write_velocity_csv": ".ground_truth",
-    "RadarLog": ".log",
-    "is_log_dir": ".log",
-    "scan_from_rows": ".log",
-    "PolarRows": ".polar_png",
-    "decode_polar_png": ".polar_png",
-    "encode_polar_png": ".polar_png",
-    "read_polar_png": ".polar_png",
-    "write_polar_png": ".polar_png",
-    "write_kitti": ".trajectory_formats",
-    "write_tum": ".trajectory_formats",
-    "LogWriter": ".writer",
-    "rows_of_scan": ".writer",
+    ".boreas_poses": ("read_boreas_radar_poses",),
+    ".config": ("CHIRP_CONVENTIONS", "RadarConfig"),
+    ".datasets": ("PRESETS", "DatasetPreset", "resolve_radar_config"),
+    ".ground_truth": (
+        "OdometryTable",
+        "VelocityTable",
+        "read_odometry_csv",
+        "read_velocity_csv",
+        "write_odometry_csv",
+        "write_velocity_csv",
+    ),
+    ".log": ("RadarLog", "is_log_dir", "scan_from_rows"),
+    ".polar_png": (
+        "PolarRows",
+        "decode_polar_png",
+        "encode_polar_png",
+        "read_polar_png",
+        "write_polar_png",
+    ),
+    ".trajectory_formats": ("write_kitti", "write_tum"),
+    ".writer": ("LogWriter", "rows_of_scan"),
 }
-__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
-
-__all__ = [
-    "CHIRP_CONVENTIONS",
-    "PRESETS",
-    "DatasetPreset",
-    "LogWriter",
-    "OdometryTable",
-    "PolarRows",
-    "RadarConfig",
-    "RadarLog",
-    "VelocityTable",
-    "decode_polar_png",
-    "encode_polar_png",
-    "is_log_dir",
-    "read_boreas_radar_poses",
-    "read_odometry_csv",
-    "read_polar_png",
-    "read_velocity_csv",
-    "resolve_radar_config",
-    "rows_of_scan",
-    "scan_from_rows",
-    "write_kitti",
-    "write_odometry_csv",
-    "write_polar_png",
-    "write_tum",
-    "write_velocity_csv",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _LAZY)

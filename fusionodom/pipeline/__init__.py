@@ -3,23 +3,11 @@
 Names are loaded on first access (PEP 562), so importing the package stays cheap.
 """
 
-from fusionodom.registry import lazy_attributes
+from fusionodom.registry import lazy_exports
 
 _LAZY = {
-    "PipelineConfig": ".config",
-    "Pipeline": ".pipeline",
-    "PipelineStep": ".pipeline",
-    "Trajectory": ".trajectory",
-    "align_relative": ".trajectory",
-    "ground_truth_trajectory": ".trajectory",
+    ".config": ("PipelineConfig",),
+    ".pipeline": ("Pipeline", "PipelineStep"),
+    ".trajectory": ("Trajectory", "align_relative", "ground_truth_trajectory"),
 }
-__getattr__, __dir__ = lazy_attributes(__name__, _LAZY)
-
-__all__ = [
-    "Pipeline",
-    "PipelineConfig",
-    "PipelineStep",
-    "Trajectory",
-    "align_relative",
-    "ground_truth_trajectory",
-]
+__getattr__, __dir__, __all__ = lazy_exports(__name__, _LAZY)
