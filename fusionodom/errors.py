@@ -8,6 +8,8 @@ names the file or option involved and says how to fix it. Library code never use
 
 from __future__ import annotations
 
+import math
+
 __all__ = [
     "FusionOdomError",
     "LogFormatError",
@@ -19,6 +21,7 @@ __all__ = [
     "SimulationError",
     "ScanOrderError",
     "EstimateError",
+    "check_positive",
 ]
 
 
@@ -75,3 +78,25 @@ class EstimateError(EstimatorError, ValueError):
     That is a bug in the estimator or fuser that built it (wrong shape, NaN, a
     covariance that is not positive definite), not a user setting.
     """
+
+
+def check_positive(what: str, value: object, *, integer: bool = False) -> None:
+    """Raise :class:`ConfigError` unless ``value`` is a finite number above zero.
+
+    The one check behind the many "must be positive" options (sensor, fusers,
+    environment): a ``bool`` is not a number here, and ``integer=True`` asks for an
+    ``int``.
+
+    Args:
+        what: the option as the message names it, e.g. ``"sensor option num_bins"``.
+        value: the value to check.
+        integer: require an ``int`` (not a float that happens to be whole).
+
+    Raises:
+        ConfigError: naming ``what``, the kind of number it must be and ``value``.
+    """
+    kinds = (int,) if integer else (int, float)
+    ok = isinstance(value, kinds) and not isinstance(value, bool)
+    if not (ok and math.isfinite(value) and value > 0):  # type: ignore[arg-type]
+        kind = "a positive integer" if integer else "a positive finite number"
+        raise ConfigError(f"{what} must be {kind}, got {value!r}")

@@ -23,7 +23,7 @@ import gymnasium
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.errors import ConfigError, FusionOdomError
+from fusionodom.errors import ConfigError, FusionOdomError, check_positive
 
 __all__ = [
     "InvalidActionError",
@@ -54,10 +54,8 @@ def action_scale(max_translation_m: float, max_rotation_rad: float) -> NDArray[n
         max_translation_m: translation per scan (m) that an action of 1 stands for.
         max_rotation_rad: rotation per scan (rad) that an action of 1 stands for.
     """
-    limits = (("max_translation_m", max_translation_m), ("max_rotation_rad", max_rotation_rad))
-    for name, v in limits:
-        if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-            raise ConfigError(f"{name} must be a positive finite number, got {v!r}")
+    check_positive("max_translation_m", max_translation_m)
+    check_positive("max_rotation_rad", max_rotation_rad)
     return np.array([max_translation_m, max_translation_m, max_rotation_rad], dtype=np.float64)
 
 

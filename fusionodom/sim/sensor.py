@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_positive
 from fusionodom.sim.artefacts import ArtefactSettings
 
 __all__ = ["SensorConfig", "SensorModel", "SPEED_OF_LIGHT_M_S", "PARITIES", "BYTE10_MODES"]
@@ -130,15 +130,8 @@ class SensorConfig:
         # A mapping (JSON recipe) or a bool switches the artefacts (fusionodom.sim.artefacts).
         object.__setattr__(self, "artefacts", ArtefactSettings.coerce(self.artefacts))
 
-        def positive(name: str, integer: bool = False) -> None:
-            v = getattr(self, name)
-            ok = isinstance(v, int) if integer else isinstance(v, (int, float))
-            if not ok or isinstance(v, bool) or not v > 0 or not np.isfinite(v):
-                kind = "a positive integer" if integer else "a positive number"
-                raise ConfigError(f"sensor option {name} must be {kind}, got {v!r}")
-
         for name in ("num_azimuths", "num_bins", "encoder_size", "occlusion_cells"):
-            positive(name, integer=True)
+            check_positive(f"sensor option {name}", getattr(self, name), integer=True)
         for name in (
             "bin_size_m",
             "rotation_hz",
@@ -149,7 +142,7 @@ class SensorConfig:
             "counts_per_db",
             "ghost_2r_max_range_m",
         ):
-            positive(name)
+            check_positive(f"sensor option {name}", getattr(self, name))
         if self.num_azimuths < 4 or self.num_azimuths % 2:
             raise ConfigError(
                 f"num_azimuths (--azimuths) must be an even number >= 4 so that up and down "
