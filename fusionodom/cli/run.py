@@ -27,7 +27,7 @@ from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
 from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES
 from fusionodom.pipeline import Pipeline, PipelineConfig
-from fusionodom.pipeline.config import with_checkpoints
+from fusionodom.pipeline.config import with_checkpoints, with_options
 from fusionodom.pipeline.health import assess
 from fusionodom.pipeline.steps import StepRecorder
 from fusionodom.registry import list_estimators, list_fusers
@@ -88,6 +88,15 @@ def register(sub: argparse._SubParsersAction) -> None:
         "correlative=PATH (its mask G); from `fusionodom train` (default: none)",
     )
     p.add_argument(
+        "--set",
+        action="append",
+        default=[],
+        metavar="COMPONENT:KEY=VALUE",
+        help="one option of an estimator or of the fuser, repeatable, on top of --config; "
+        "KEY may be dotted for a nested setting: doppler:fit.seed=1, "
+        "correlative:matcher.max_translation_m=6, fuser:tau_s=0.5 (default: none)",
+    )
+    p.add_argument(
         "--max-scans",
         type=positive_int,
         default=None,
@@ -139,6 +148,8 @@ def build_config(args: argparse.Namespace) -> PipelineConfig:
         cfg = PipelineConfig.from_dict({**d, **over})
     if getattr(args, "checkpoint", None):
         cfg = with_checkpoints(cfg, _checkpoint_args(args.checkpoint))
+    if getattr(args, "set", None):
+        cfg = with_options(cfg, args.set)
     # softmax's velocity estimator defaults to doppler; with dave instead, DAVE-NN is it.
     ests, fo = cfg.estimators, cfg.fuser_options
     if cfg.fuser == "softmax" and "dave" in ests and "doppler" not in ests and "velocity" not in fo:

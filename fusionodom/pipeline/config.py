@@ -12,7 +12,7 @@ from typing import Any
 from fusionodom.errors import ConfigError
 from fusionodom.io.datasets import preset_names
 
-__all__ = ["PipelineConfig", "PRIORS", "with_checkpoints"]
+__all__ = ["PipelineConfig", "PRIORS", "with_checkpoints", "with_options"]
 
 #: How a step with no usable estimate (or an unobserved component) is filled in.
 PRIORS = ("constant-velocity", "zero")
@@ -155,3 +155,39 @@ def with_checkpoints(config: PipelineConfig, checkpoints: Mapping[str, str]) -> 
 
 def _rebuild_config(data: dict[str, Any]) -> PipelineConfig:
     return PipelineConfig.from_dict(data)
+
+
+def with_options(config: PipelineConfig, items: list[str]) -> PipelineConfig:
+    """``config`` with ``COMPONENT:KEY=VALUE`` options on top (``fusionodom run --set``).
+
+    ``COMPONENT`` is one of the pipeline's estimators or ``fuser``; ``KEY`` may be
+    dotted for a nested setting (``doppler:fit.seed=1``, ``correlative:matcher.
+    max_translation_m=6``, ``fuser:tau_s=0.5``); ``VALUE`` is JSON when it parses,
+    else text. The component's own config checks the key and the value when the
+    pipeline is built, so a misspelt key is an error listing the valid ones.
+
+    Raises:
+        ConfigError: no ``:``, no ``=``, or a component that is not in the pipeline.
+    """
+    from fusionodom.core.options import parse_assignment
+
+    est = {k: dict(v) for k, v in config.estimator_options.items()}
+    fus = dict(config.fuser_options)
+    for item in items:
+        who, sep, rest = item.partition(":")
+        who = who.strip()
+        if not sep:
+            raise ConfigError(f"--set {item!r} must look like COMPONENT:KEY=VALUE")
+        key, value = parse_assignment(rest)
+        if who == "fuser":
+            fus[key] = value
+        elif who in config.estimators:
+            est.setdefault(who, {})[key] = value
+        else:
+            raise ConfigError(
+                f"--set {item!r}: {who!r} is neither 'fuser' nor one of the estimators "
+                f"{list(config.estimators)}"
+            )
+    return PipelineConfig.from_dict(
+        {**config.to_dict(), "estimator_options": est, "fuser_options": fus}
+    )
