@@ -75,7 +75,7 @@ def _rows(outcome) -> list[dict]:
 @pytest.fixture(scope="module")
 def ray_session():
     """One local two-CPU Ray instance for the Ray tests, started as the executor does."""
-    with Executor(workers=2)._ray() as ray:
+    with Executor(workers=2).ray_session() as ray:
         yield ray
 
 

@@ -153,8 +153,13 @@ class Executor:
             self.after_task(task, len(executed))
 
     @contextlib.contextmanager
-    def _ray(self):
-        """Ray, initialised for this executor (and shut down after, if started here)."""
+    def ray_session(self):
+        """Ray, initialised for this executor (and shut down after, if started here).
+
+        The executor's Ray calls open it themselves; hold it open around several of
+        them (``with executor.ray_session(): ...``) to keep one Ray instance, and its
+        started workers, for all of them.
+        """
         try:
             import ray
         except ImportError as exc:  # pragma: no cover - ray is a declared dependency
@@ -214,7 +219,7 @@ class Executor:
                     out.append(execute(kind, dict(params), {}, str(workdir), self.threads))
                     bar.update(1)
                 return out
-            with self._ray() as ray:
+            with self.ray_session() as ray:
                 remote = ray.remote(execute)
                 refs = [
                     remote.options(num_cpus=1, max_retries=0).remote(
@@ -237,7 +242,7 @@ class Executor:
             bar.close()
 
     def _run_ray(self, todo: list[Task], store: TaskStore, executed: list[str], bar: tqdm) -> None:
-        with self._ray() as ray:
+        with self.ray_session() as ray:
             remote = ray.remote(execute)
             pending = {t.key: t for t in todo}
             running: dict[Any, Task] = {}
