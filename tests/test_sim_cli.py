@@ -103,10 +103,10 @@ def test_sensor_and_split_options_come_from_the_dataclasses(capsys):
         p.parse_args(["simulate", "--route", "wall", "--duration", "1", "--out", "x",
                       "--chirp", "sideways"])
     assert "invalid choice" in capsys.readouterr().err
-    from fusionodom.cli.splits import _recipe
+    from fusionodom.cli.splits import recipe_from_args
 
     args = p.parse_args(["make-splits", "--out", "x"])
-    assert _recipe(args) == SplitRecipe()
+    assert recipe_from_args(args) == SplitRecipe()
     args = p.parse_args(["make-splits", "--out", "x", "--val-minutes", "4", "--seed-base", "7"])
-    r = _recipe(args)
+    r = recipe_from_args(args)
     assert (r.val.minutes, r.seed_base, r.train.minutes) == (4.0, 7, SplitRecipe().train.minutes)

@@ -14,7 +14,7 @@ from fusionodom.errors import ConfigError
 from fusionodom.sim import num_scans
 from fusionodom.sim.splits import MANIFEST, SplitRecipe, SplitSpec, make_splits, plan_splits
 
-__all__ = ["register"]
+__all__ = ["recipe_from_args", "register"]
 
 
 _SEED_OPTIONS = (FieldOption(field="seed_base", flag="--seed-base", metavar="N"),)
@@ -67,7 +67,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.set_defaults(func=_run)
 
 
-def _recipe(args: argparse.Namespace) -> SplitRecipe:
+def recipe_from_args(args: argparse.Namespace) -> SplitRecipe:
+    """The :class:`SplitRecipe` that ``make-splits``' parsed options describe."""
     d = SplitRecipe()
 
     def spec(base: SplitSpec) -> SplitSpec:
@@ -84,7 +85,7 @@ def _recipe(args: argparse.Namespace) -> SplitRecipe:
 
 
 def _run(args: argparse.Namespace) -> int:
-    recipe = _recipe(args)
+    recipe = recipe_from_args(args)
     sensor = sensor_from_args(args)
     plan = plan_splits(recipe)
     total = sum(num_scans(p.duration_s, sensor) for p in plan)
