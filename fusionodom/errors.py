@@ -9,6 +9,7 @@ names the file or option involved and says how to fix it. Library code never use
 from __future__ import annotations
 
 import math
+import numbers
 
 __all__ = [
     "FusionOdomError",
@@ -85,18 +86,18 @@ def check_positive(what: str, value: object, *, integer: bool = False) -> None:
 
     The one check behind the many "must be positive" options (sensor, fusers,
     environment): a ``bool`` is not a number here, and ``integer=True`` asks for an
-    ``int``.
+    integer (``int`` or a numpy integer).
 
     Args:
         what: the option as the message names it, e.g. ``"sensor option num_bins"``.
         value: the value to check.
-        integer: require an ``int`` (not a float that happens to be whole).
+        integer: require an integer type (not a float that happens to be whole).
 
     Raises:
         ConfigError: naming ``what``, the kind of number it must be and ``value``.
     """
-    kinds = (int,) if integer else (int, float)
-    ok = isinstance(value, kinds) and not isinstance(value, bool)
+    kind_of = numbers.Integral if integer else numbers.Real  # numpy scalars included
+    ok = isinstance(value, kind_of) and not isinstance(value, bool)
     if not (ok and math.isfinite(value) and value > 0):  # type: ignore[arg-type]
         kind = "a positive integer" if integer else "a positive finite number"
         raise ConfigError(f"{what} must be {kind}, got {value!r}")

@@ -9,7 +9,7 @@ from fusionodom.errors import ConfigError, check_positive
 from fusionodom.sim import SensorConfig
 
 
-@pytest.mark.parametrize("value", [1, 0.5, 1e-300, np.float64(2.0)])
+@pytest.mark.parametrize("value", [1, 0.5, 1e-300, np.float64(2.0), np.float32(0.5), np.int64(3)])
 def test_accepts_finite_numbers_above_zero(value):
     check_positive("x", value)
 
@@ -22,7 +22,8 @@ def test_refuses_the_rest_naming_the_option_and_the_value(value):
 
 def test_integer_wants_an_int():
     check_positive("n", 3, integer=True)
-    for bad in (3.0, 0, -2, False):
+    check_positive("n", np.int64(3), integer=True)
+    for bad in (3.0, 0, -2, False, np.float64(3.0)):
         with pytest.raises(ConfigError, match="n must be a positive integer"):
             check_positive("n", bad, integer=True)
 
