@@ -10,6 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.errors import ConfigError
@@ -25,13 +26,10 @@ __all__ = [
 
 
 def softmax(x: ArrayLike, temperature: float = 1.0, axis: int = -1) -> NDArray[np.float64]:
-    """Numerically stable ``softmax(x / temperature)`` along ``axis``."""
+    """Numerically stable ``softmax(x / temperature)`` along ``axis`` (scipy's, on float64)."""
     if not temperature > 0:
         raise ConfigError(f"softmax temperature must be positive, got {temperature}")
-    z = np.asarray(x, dtype=np.float64) / temperature
-    z = z - np.max(z, axis=axis, keepdims=True)
-    e = np.exp(z)
-    return e / np.sum(e, axis=axis, keepdims=True)
+    return scipy.special.softmax(np.asarray(x, dtype=np.float64) / temperature, axis=axis)
 
 
 def resize_linear(values: ArrayLike, bins: int) -> NDArray[np.float64]:
