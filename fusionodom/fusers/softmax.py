@@ -60,7 +60,7 @@ from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, i
 from fusionodom.core import softmax as softmax_fn
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import resize_linear
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_positive
 from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
@@ -130,11 +130,7 @@ class SoftmaxConfig:
                 f"got {self.velocity_input!r}"
             )
         for name in ("tau_s", "tau_d", "tau_w"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v > 0):
-                raise ConfigError(
-                    f"softmax fuser option {name} must be a positive number, got {v!r}"
-                )
+            check_positive(f"softmax fuser option {name}", getattr(self, name))
         if self.scan_matcher == self.velocity:
             raise ConfigError(
                 "softmax fuser options scan_matcher and velocity name the same estimator "

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_positive
 
 __all__ = ["FitSettings", "VelocityFit", "fit_body_velocity"]
 
@@ -59,12 +59,9 @@ class FitSettings:
     seed: int = 0
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.ransac_iterations, int) and self.ransac_iterations >= 1):
-            raise ConfigError(
-                f"ransac_iterations must be a positive integer, got {self.ransac_iterations!r}"
-            )
-        if not (self.ransac_threshold_m_s > 0 and self.cauchy_scale_m_s > 0):
-            raise ConfigError("ransac_threshold_m_s and cauchy_scale_m_s must be positive")
+        check_positive("ransac_iterations", self.ransac_iterations, integer=True)
+        check_positive("ransac_threshold_m_s", self.ransac_threshold_m_s)
+        check_positive("cauchy_scale_m_s", self.cauchy_scale_m_s)
         if not (isinstance(self.min_measurements, int) and self.min_measurements >= 3):
             raise ConfigError(
                 f"min_measurements must be an integer >= 3, got {self.min_measurements!r}"
