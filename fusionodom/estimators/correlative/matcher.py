@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 import torch
 from torch import Tensor
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_positive
 from fusionodom.estimators.correlative.fourier_rotation import (
     PolarSpectrumSpec,
     RotationResult,
@@ -100,10 +100,9 @@ class MatcherSettings:
     subpixel: SubpixelSettings = SubpixelSettings()
 
     def __post_init__(self) -> None:
-        if self.resolution_m is not None and not self.resolution_m > 0:
-            raise ConfigError(f"resolution_m must be positive, got {self.resolution_m}")
-        if not self.max_translation_m > 0:
-            raise ConfigError(f"max_translation_m must be positive, got {self.max_translation_m}")
+        if self.resolution_m is not None:
+            check_positive("resolution_m", self.resolution_m)
+        check_positive("max_translation_m", self.max_translation_m)
         if not (isinstance(self.n_angles, int) and self.n_angles >= 8):
             raise ConfigError(f"n_angles must be an integer >= 8, got {self.n_angles!r}")
         if not 0 <= self.min_radius_frac < self.max_radius_frac <= 1:
@@ -119,8 +118,8 @@ class MatcherSettings:
             raise ConfigError(f"spectrum_padding must be 1 or 2, got {self.spectrum_padding!r}")
         if not self.spectrum_blur_px >= 0:
             raise ConfigError(f"spectrum_blur_px must be >= 0, got {self.spectrum_blur_px}")
-        if not (self.temperature > 0 and self.rotation_temperature > 0):
-            raise ConfigError("temperature and rotation_temperature must be positive")
+        check_positive("temperature", self.temperature)
+        check_positive("rotation_temperature", self.rotation_temperature)
 
     @property
     def resolution(self) -> float:
