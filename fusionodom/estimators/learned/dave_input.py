@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError, EstimatorError
+from fusionodom.errors import ConfigError, EstimatorError, check_positive
 from fusionodom.radar.cartesian import CartesianGeometry
 from fusionodom.radar.doppler_split import doppler_channels, doppler_channels_cartesian
 
@@ -74,8 +74,7 @@ class DaveInputConfig:
             raise ConfigError(
                 f"need 0 <= min_range_m < max_range_m, got {self.min_range_m}, {self.max_range_m}"
             )
-        if not self.range_step_m > 0:
-            raise ConfigError(f"range_step_m must be positive, got {self.range_step_m}")
+        check_positive("range_step_m", self.range_step_m)
         if not (isinstance(self.n_rows, int) and self.n_rows >= 8):
             raise ConfigError(f"n_rows must be an integer >= 8, got {self.n_rows!r}")
         if not (isinstance(self.max_lag, int) and 1 <= self.max_lag < self.n_columns // 4):
