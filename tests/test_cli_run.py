@@ -111,7 +111,8 @@ def test_demo_on_a_given_log(small_log, tmp_path, capsys):
     assert main(["demo", "--log", str(small_log), "--out", str(out), "--no-progress"]) == 0
     text = capsys.readouterr().out
     for row in (
-        "raw scan matching",
+        "raw scan matching (Doppler-free, paper)",
+        "raw scan matching (Doppler de-skew)",
         "doppler alone",
         "fused: softmax (paper)",
         "fused: kalman",

@@ -20,9 +20,18 @@ __all__ = ["register", "DEMO_METHODS"]
 
 _MARKER = ".fusionodom-demo"
 
-#: The rows of the demo's table: the paper's baselines and the three fusers.
+#: The rows of the demo's table: the paper's baselines and the three fusers. The
+#: paper's ``raw`` matcher is Doppler-free: it de-skews with the previous estimate. The
+#: ``correlative`` default de-skews each scan with that scan's own Doppler velocity, so
+#: its row is labelled as using Doppler.
 DEMO_METHODS = {
-    "raw scan matching": PipelineConfig(
+    "raw scan matching (Doppler-free, paper)": PipelineConfig(
+        estimators=("correlative",),
+        fuser="none",
+        fuser_options={"source": "correlative"},
+        estimator_options={"correlative": {"deskew": {"velocity_source": "previous"}}},
+    ),
+    "raw scan matching (Doppler de-skew)": PipelineConfig(
         estimators=("correlative",), fuser="none", fuser_options={"source": "correlative"}
     ),
     "doppler alone": PipelineConfig(
@@ -142,8 +151,10 @@ def _plots(out: Path, log: RadarLog, results: list[MethodResult]) -> list[Path]:
     by_name = {r.name: r.trajectory for r in results}
     t = results[0].trajectory.times_s[1:]
     sig = {}
-    if "raw scan matching" in by_name:
-        sig["correlative (scan matching)"] = by_name["raw scan matching"].relative[:, 0]
+    for name, label in (("raw scan matching (Doppler-free, paper)", "correlative, Doppler-free"),
+                        ("raw scan matching (Doppler de-skew)", "correlative, Doppler de-skew")):
+        if name in by_name:
+            sig[label] = by_name[name].relative[:, 0]
     if "doppler alone" in by_name:
         sig["doppler (velocity)"] = by_name["doppler alone"].relative[:, 0]
     for r in results:
