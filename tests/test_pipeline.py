@@ -208,3 +208,19 @@ def test_estimators_hear_the_fused_pose_of_each_pair(tmp_path, scan_factory):
     assert [(a, b) for a, b, _, _ in est.heard] == pairs
     np.testing.assert_allclose([r for _, _, r, _ in est.heard], REL, atol=1e-12)
     np.testing.assert_allclose([d for *_, d in est.heard], np.diff(ts) * 1e-6)
+
+
+def test_compare_rows_equal_plain_runs_with_fused_feedback(sim_log):
+    """An estimator that hears the fused poses is not shared between compared methods."""
+    from fusionodom.pipeline.comparison import compare
+
+    opts = {"correlative": {"cart_pixels": 64, "deskew": {"fused_prior": True}}}
+    methods = {
+        f: PipelineConfig(estimators=("correlative", "doppler"), fuser=f, estimator_options=opts)
+        for f in ("softmax", "kalman")
+    }
+    log = RadarLog(sim_log)
+    results = compare(log, methods, progress=False, max_scans=12)
+    for r in results:
+        plain = Pipeline.from_config(methods[r.name]).run(log, progress=False, max_scans=12)
+        np.testing.assert_array_equal(r.trajectory.relative, plain.relative)

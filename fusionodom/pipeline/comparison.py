@@ -98,7 +98,10 @@ def compare(
 ) -> list[MethodResult]:
     """Run every method on ``log`` and score it against the log's ground truth.
 
-    Estimators are shared between methods when their name and options agree.
+    Estimators are shared between methods when their name and options agree, except
+    one whose estimates depend on the fused output (``uses_fused_feedback``, e.g.
+    ``correlative`` with ``deskew.fused_prior``): each method gets its own instance,
+    which hears that method's fused poses, so every row equals a plain pipeline run.
     """
     stores: dict[tuple[str, str], dict] = {}
     instances: dict[tuple[str, str], _Recorded] = {}
@@ -110,8 +113,12 @@ def compare(
             opts = dict(cfg.estimator_options.get(n, {}))
             key = (n, repr(sorted(opts.items())))
             if key not in instances:
+                est = create_estimator(n, **opts)
+                if getattr(est, "uses_fused_feedback", False):
+                    ests[n] = est  # not shared: its estimates follow this method's fuser
+                    continue
                 stores[key] = {}
-                instances[key] = _Recorded(create_estimator(n, **opts), stores[key])
+                instances[key] = _Recorded(est, stores[key])
             ests[n] = instances[key]
         fuser = _FuserLog(create_fuser(cfg.fuser, **dict(cfg.fuser_options)))
         pipe = Pipeline(

@@ -81,6 +81,10 @@ class DeskewSettings:
         fused_prior: in a pipeline, predict the next scan's twist from the *fused*
             estimate of the last pair (the pipeline calls
             ``CorrelativeEstimator.observe_fused``) rather than from the matcher's own.
+            Off by default: it made no difference on campus and mixed routes (seed 2,
+            with ``doppler`` + ``softmax``: the velocity comes from Doppler and the fused
+            yaw is the matcher's own), and with it on the matcher's estimates depend on
+            the fuser, so ``pipeline.compare`` cannot share them between methods.
         iterations: fixed-point iterations of the row search (2–3 suffice).
     """
 
@@ -89,7 +93,7 @@ class DeskewSettings:
     velocity_source: str = "auto"
     refine: bool = True
     refine_min_yaw_rate_deg_s: float = 0.25
-    fused_prior: bool = True
+    fused_prior: bool = False
     iterations: int = 3
 
     def __post_init__(self) -> None:

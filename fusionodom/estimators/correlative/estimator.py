@@ -438,6 +438,11 @@ class CorrelativeEstimator:
         self._motion.observe(est.mean, dt, current)
         return est
 
+    @property
+    def uses_fused_feedback(self) -> bool:
+        """Whether :meth:`observe_fused` changes later estimates (``deskew.fused_prior``)."""
+        return self.config.deskew.active and self.config.deskew.fused_prior
+
     def observe_fused(
         self, previous: RadarScan, current: RadarScan, relative: NDArray[np.float64], dt_s: float
     ) -> None:
@@ -447,7 +452,7 @@ class CorrelativeEstimator:
         matcher's own estimate as the prediction the next scan is de-skewed with (the
         issue's "previous fused estimate" velocity source).
         """
-        if self.config.deskew.active and self.config.deskew.fused_prior:
+        if self.uses_fused_feedback:
             self._motion.observe(np.asarray(relative, dtype=np.float64), dt_s, current)
 
     def _to_estimate(self, res: Any, extra: dict[str, Any]) -> Estimate:
