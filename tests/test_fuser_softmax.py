@@ -230,9 +230,15 @@ def test_one_valid_estimate():
     only_s = f.update({"correlative": scan(), "doppler": invalid_estimate("doppler", "x")}, 0.25)
     np.testing.assert_array_equal(only_s.mean, scan().mean)
     np.testing.assert_array_equal(only_s.cov, COV_S)
+    assert only_s.info == {
+        "w_S": 1.0, "w_D": 0.0, "w_correlative": 1.0, "w_doppler": 0.0, "used": "correlative"
+    }
     only_d = f.update({"doppler": velocity()}, 0.25)
     np.testing.assert_array_equal(only_d.mean[:2], [0.9, -0.1])
     assert only_d.cov[2, 2] == UNOBSERVED_VARIANCE
+    assert only_d.info == {
+        "w_S": 0.0, "w_D": 1.0, "w_correlative": 0.0, "w_doppler": 1.0, "used": "doppler"
+    }
     np.testing.assert_array_equal(only_d.cov[:2, :2], COV_D[:2, :2])
     none = f.update({"other": scan(name="other")}, 0.25)
     assert not none.valid and "correlative" in none.info["reason"]

@@ -227,39 +227,24 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
         """The output when at most one of the two estimates is usable."""
         cfg = self.config
         if s is not None:
-            return Estimate(
-                mean=s.mean,
-                cov=s.cov,
-                name=self.name,
-                info={
-                    "w_S": 1.0,
-                    "w_D": 0.0,
-                    f"w_{cfg.scan_matcher}": 1.0,
-                    f"w_{cfg.velocity}": 0.0,
-                    "used": cfg.scan_matcher,
-                },
-            )
+            return Estimate(mean=s.mean, cov=s.cov, name=self.name, info=self._alone(1.0))
         if d is not None:
             # Velocity only: its translation; θ is left to the pipeline's motion prior.
             cov = d.cov.copy()
             cov[2, :] = cov[:, 2] = 0.0
             cov[2, 2] = UNOBSERVED_VARIANCE
-            return Estimate(
-                mean=d.mean,
-                cov=cov,
-                name=self.name,
-                info={
-                    "w_S": 0.0,
-                    "w_D": 1.0,
-                    f"w_{cfg.scan_matcher}": 0.0,
-                    f"w_{cfg.velocity}": 1.0,
-                    "used": cfg.velocity,
-                },
-            )
+            return Estimate(mean=d.mean, cov=cov, name=self.name, info=self._alone(0.0))
         return invalid_estimate(
             self.name,
             f"neither {cfg.scan_matcher!r} nor {cfg.velocity!r} gave a valid estimate",
         )
+
+    def _alone(self, w_s: float) -> dict[str, object]:
+        """``info`` of a single-estimator output: ``w_s`` 1 (scan matcher) or 0 (velocity)."""
+        cfg, w_d = self.config, 1.0 - w_s
+        used = cfg.scan_matcher if w_s else cfg.velocity
+        sm, vel = f"w_{cfg.scan_matcher}", f"w_{cfg.velocity}"
+        return {"w_S": w_s, "w_D": w_d, sm: w_s, vel: w_d, "used": used}
 
     def _weights(
         self, s: Estimate, d: Estimate, axis: str, info: dict[str, object]
