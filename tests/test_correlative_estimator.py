@@ -227,3 +227,23 @@ def test_nested_settings_from_a_json_style_mapping():
         fusionodom.create_estimator("correlative", deskew={"bogus": 1})
     with pytest.raises(fusionodom.ConfigError, match="subpixel"):
         fusionodom.create_estimator("correlative", subpixel=3)
+
+
+def test_whole_image_profiles_extend_the_search_window_volume():
+    """``grids["cx"]``/``["cy"]``: the same correlation over every shift of the image."""
+    est = CorrelativeEstimator(cart_resolution_m=0.25, cart_pixels=128, deskew=STILL)
+    a, b = pair(rich_scene(7), (0, 0, 0), (2.0, -0.5, 0.0))
+    e = est.estimate(a, b)
+    cx, cy, vol = e.grids["cx"], e.grids["cy"], e.grids["txy"]
+    # Every shift of a 128-pixel image but the Nyquist one: ±63 px at 0.25 m.
+    np.testing.assert_allclose(cx.support, (np.arange(127) - 63) * 0.25)
+    assert cx.support[np.argmax(cx.logits)] == pytest.approx(2.0)
+    assert cy.support[np.argmax(cy.logits)] == pytest.approx(-0.5)
+    # Inside the search window, and along the window's own t_y extent, the window's
+    # C_xy is a crop of the whole correlation image.
+    k = (vol.support_x.size - 1) // 2
+    inner = slice(63 - k, 63 + k + 1)
+    np.testing.assert_allclose(cx.support[inner], vol.support_x)
+    assert np.all(cx.logits[inner] >= vol.scores.max(axis=1) - 1e-6)
+    peak_row = np.argmax(vol.scores.max(axis=1))
+    assert cx.logits[inner][peak_row] == pytest.approx(vol.scores.max(), abs=1e-6)

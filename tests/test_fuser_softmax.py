@@ -259,3 +259,21 @@ def test_bad_options():
         SoftmaxFuser(scan_matcher="a", velocity="a")
     with pytest.raises(ConfigError, match="valid options: scan_matcher"):
         create_fuser("softmax", tau=1.0)
+
+
+def test_whole_image_profile_is_read_when_the_estimate_has_one():
+    # Eq. 4 on the whole image's C_x (grids["cx"], seven shifts here) rather than the
+    # search window's volume: resized 7 → 5 bins, standardised, max softmax.
+    cx = [0.1, 0.2, 0.3, 0.9, 0.2, 0.1, 0.0]
+    grids = {"txy": VOLUME, "cx": ScoreGrid1D(np.arange(7) - 3.0, cx)}
+    s = Estimate(mean=[1.1, 0.2, 0.03], cov=COV_S, name="correlative", grids=grids)
+    pos = [(j + 0.5) * 7 / 5 - 0.5 for j in range(5)]
+    resized = [np.interp(min(max(p, 0), 6), range(7), cx) for p in pos]
+    out = SoftmaxFuser().update({"correlative": s, "doppler": velocity()}, 0.25)
+    assert out.info["grid_S"] == "cx"
+    assert out.info["c_S"] == pytest.approx(plain_max_softmax(plain_standardise(resized), 1.0))
+    window = SoftmaxFuser(profile="window").update({"correlative": s, "doppler": velocity()}, 0.25)
+    assert window.info["grid_S"] == "txy"
+    assert window.info["c_S"] == pytest.approx(plain_max_softmax(plain_standardise(C_X), 1.0))
+    with pytest.raises(ConfigError, match="profile"):
+        SoftmaxFuser(profile="crop")

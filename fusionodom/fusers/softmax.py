@@ -4,8 +4,11 @@ Rennie et al., Sec. "Estimation fusion", line by line as :meth:`SoftmaxFuser.upd
 computes it (S: the scan matcher, D: the velocity estimator, e.g. ``doppler`` or
 ``dave``, any estimator whose estimate carries t_x logits ``grids["tx"]``):
 
-1. ``C_x = max_{t_y} C_xy``: the scan matcher's correlation volume reduced over t_y,
-   all ``n`` of its t_x bins (:func:`scan_matcher_profile`);
+1. ``C_x = max_{t_y} C_xy``: the scan matcher's correlation reduced over t_y, all ``n``
+   of its t_x bins: by default (``profile="whole"``) the whole correlation image's
+   (the correlative estimator's ``grids["cx"]``, every shift of the 256-pixel image,
+   ±63.5 m, n = 255), else the search window's volume ``grids["txy"]``
+   (``profile="window"``, ±8 m, n = 33) (:func:`scan_matcher_profile`);
 2. Eq. 4: ``C_x`` resized to the ``b`` bins of D's t_x logits ``l_x`` (bilinear, i.e.
    linear in the bin index, pixel-centre aligned: :func:`~fusionodom.core.resize_linear`),
    then both standardised to zero mean and unit variance (:func:`standardise`);
@@ -14,15 +17,24 @@ computes it (S: the scan matcher, D: the velocity estimator, e.g. ``doppler`` or
 4. ``[w_S, w_D] = softmax([c_S, c_D] / τ_w)`` (:func:`complementary_weights`);
 5. ``t_x = w_S t_x,S + w_D t_x,D`` with the two estimates' means; t_y and θ are S's.
 
-Resampling (``resample``): ``"paper"`` (default) is step 2 as written: the whole
-volume's ``n`` bins (±8 m at 0.5 m for the default correlative estimator, 33 bins)
-become ``b`` bins whatever their metric span. A sharp matcher peak stays a few bins
-wide, so on the simulated campus c_S is ~0.5 and the matcher wins a good share of the
-frames, while the tunnel's flat ridge gives c_S ~0.03 and Doppler takes over
-(``docs/results.md``). ``"metric"`` (an extension) instead interpolates ``C_x`` *in
-metres* onto D's support values ([−1, 5] m): physically aligned, but it upsamples the
-0.5 m bins ~10×, the peak spreads over ~20 bins, c_S stays below ~0.05 and Doppler
-takes all weight in every frame, campus included.
+Which ``C_x`` (``profile``): the standardised profile's peak measures how far the
+correlation peak stands out from the *rest of the image's* shifts. The search window
+alone is mostly peak (a raw radar correlation is a 1–2 m wide hill): 33 bins resized to
+127 spread the peak over ~15 bins, and c_S stays at 0.03–0.06 on feature-rich and
+tunnel scenes alike. Over the whole image the same peak stands on a long flat floor:
+on simulated validation logs (seed 3, ``docs/results.md``) the median c_S is 0.61 on
+the campus and 0.05 in the tunnel, against c_D ≈ 0.65 for the Doppler grid on both, so
+the matcher takes the forward translation on about 40 % of the campus frames and none
+of the tunnel's. That is the paper's rule; it hands over on the *sharpness* of the
+matcher's peak, not on its accuracy relative to Doppler's, and on these simulated logs
+Doppler's t_x is 5–40× more accurate everywhere, so the handover costs accuracy there
+(measured in ``docs/results.md``).
+
+Resampling (``resample``): ``"paper"`` (default) is step 2 as written: the profile's
+``n`` bins become ``b`` bins whatever their metric span. ``"metric"`` (an extension)
+instead interpolates ``C_x`` *in metres* onto D's support values ([−1, 5] m):
+physically aligned, but it upsamples the 0.5 m bins ~10×, the peak spreads over ~20
+bins, c_S stays below ~0.05 and Doppler takes all weight in every frame.
 
 ``fuse_ty`` applies the same rule to t_y, with ``C_y = max over t_x of C_xy`` and D's
 t_y logits: the extension the paper mentions but does not use.
@@ -65,6 +77,7 @@ from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
 __all__ = [
+    "PROFILE_SOURCES",
     "RESAMPLE_MODES",
     "VELOCITY_INPUTS",
     "SoftmaxConfig",
@@ -81,6 +94,9 @@ VELOCITY_INPUTS = ("logits", "probabilities")
 
 #: How ``C_x`` is brought onto the velocity estimator's bins (module docstring).
 RESAMPLE_MODES = ("paper", "metric")
+
+#: Which correlation ``C_x`` is read: the whole image's or the search window's.
+PROFILE_SOURCES = ("whole", "window")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -104,6 +120,9 @@ class SoftmaxConfig:
         ty_support: the same for t_y (only with ``fuse_ty``).
         velocity_input: ``"logits"`` (the paper: standardise ``l_x``) or
             ``"probabilities"`` (standardise ``softmax(l_x)``; see the module docstring).
+        profile: ``"whole"`` (default, Eq. 4: the scan matcher's ``C_x`` over every shift
+            of the image, ``grids["cx"]``, where the estimate has it) or ``"window"``
+            (``C_xy`` of the search window, ``grids["txy"]``).
 
     """
 
@@ -117,8 +136,14 @@ class SoftmaxConfig:
     ty_support: tuple[float, float, int] = (-1.0, 1.0, 127)
     velocity_input: str = "logits"
     resample: str = "paper"
+    profile: str = "whole"
 
     def __post_init__(self) -> None:
+        if self.profile not in PROFILE_SOURCES:
+            raise ConfigError(
+                f"softmax fuser option profile must be one of {PROFILE_SOURCES}, "
+                f"got {self.profile!r}"
+            )
         if self.resample not in RESAMPLE_MODES:
             raise ConfigError(
                 f"softmax fuser option resample must be one of {RESAMPLE_MODES}, "
@@ -166,16 +191,24 @@ def complementary_weights(c_s: float, c_d: float, tau_w: float) -> tuple[float, 
 
 
 def scan_matcher_profile(
-    volume: ScoreGrid2D, support: ArrayLike, axis: str = "tx", resample: str = "paper"
+    volume: ScoreGrid2D | ScoreGrid1D,
+    support: ArrayLike,
+    axis: str = "tx",
+    resample: str = "paper",
 ) -> ScoreGrid1D:
     """``C_x`` (``axis="tx"``: max over t_y) or ``C_y`` (max over t_x) on ``support``'s bins.
 
-    ``resample="paper"``: the reduced profile's bins resized to ``len(support)`` bins
-    (Eq. 4; the values are then labelled with ``support``, which they only stand for).
-    ``"metric"``: linear interpolation onto the support values (m), clamped to the end
-    values outside the volume's range.
+    ``volume`` is the 2-D ``C_xy``, or an already reduced 1-D profile (the correlative
+    estimator's whole-image ``grids["cx"]`` / ``grids["cy"]``), used as it is.
+    ``resample="paper"``: the profile's bins resized to ``len(support)`` bins (Eq. 4; the
+    values are then labelled with ``support``, which they only stand for). ``"metric"``:
+    linear interpolation onto the support values (m), clamped to the end values outside
+    the profile's range.
     """
-    reduced = volume.max_over_y() if axis == "tx" else volume.max_over_x()
+    if isinstance(volume, ScoreGrid1D):
+        reduced = volume
+    else:
+        reduced = volume.max_over_y() if axis == "tx" else volume.max_over_x()
     s = np.asarray(support, dtype=np.float64)
     if resample == "paper":
         return ScoreGrid1D(s, resize_linear(reduced.logits, s.size))
@@ -261,9 +294,14 @@ class SoftmaxFuser(ConfiguredFuser[SoftmaxConfig]):
             info["grid_D" + suffix] = "gaussian"
         else:
             info["grid_D" + suffix] = axis
+        whole = s.grids.get("cx" if axis == "tx" else "cy")
         volume = s.grids.get("txy")
-        if isinstance(volume, ScoreGrid2D):
-            # Steps 1-2: C_x = max over t_y of C_xy, resized to D's b bins (Eq. 4).
+        if cfg.profile == "whole" and isinstance(whole, ScoreGrid1D):
+            # Steps 1-2: C_x over the whole image (max over t_y), resized to b bins (Eq. 4).
+            profile = scan_matcher_profile(whole, logits.support, axis, cfg.resample)
+            info["grid_S" + suffix] = "cx" if axis == "tx" else "cy"
+        elif isinstance(volume, ScoreGrid2D):
+            # The same from the search window's C_xy (the estimate's own volume).
             profile = scan_matcher_profile(volume, logits.support, axis, cfg.resample)
             info["grid_S" + suffix] = "txy"
         else:

@@ -10,8 +10,9 @@ with R from the translation-invariant magnitude spectra and t from the FFT
 correlation of the rotation-compensated scans. Its :class:`~fusionodom.core.Estimate`
 carries the relative pose of the current scan in the previous scan's frame, a
 covariance read from the score surfaces (``softmax(C_xy / τ)`` for the translation,
-``softmax(c / τ_θ)`` for the rotation), the translation correlation volume ``C_xy``
-(``grids["txy"]``) and the rotation scores (``grids["theta"]``).
+``softmax(c / τ_θ)`` for the rotation), the translation correlation volume ``C_xy`` of the search window
+(``grids["txy"]``), the whole image's ``C_x`` and ``C_y`` (``grids["cx"]``,
+``grids["cy"]``, for the softmax fuser) and the rotation scores (``grids["theta"]``).
 
 Input modes:
 
@@ -52,6 +53,8 @@ from fusionodom.estimators.correlative.matcher import (
     scan_features,
 )
 from fusionodom.estimators.correlative.subpixel import SubpixelSettings
+from fusionodom.estimators.correlative.translation import translation_volume
+from fusionodom.estimators.correlative.warp import rotate_images
 from fusionodom.estimators.learned import mask_from_checkpoint, resolve_device
 from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache
@@ -322,6 +325,32 @@ def scan_image(
     return np.stack(chans).astype(np.float32, copy=False)
 
 
+def _whole_profiles(fp: ScanFeatures, fc: ScanFeatures, res: Any) -> dict[str, ScoreGrid1D]:
+    """The paper's ``C_x`` and ``C_y`` over every shift of the image, not the search window.
+
+    ``grids["cx"]``: ``max over t_y`` of the whole correlation image at the chosen θ (all
+    ``n − 1`` shifts, ±(n/2 − 1) pixels), raw normalised correlation; ``grids["cy"]``
+    the same over t_x. Eq. 4 of the paper resizes this n-wide profile for the softmax
+    fuser's confidence; the search window's crop (``grids["txy"]``) is a few metres
+    wide, mostly peak, and reads as unconfident however sharp the peak is.
+    """
+    n = fc.prepared.shape[-1]
+    theta = res.pose[:1, 2].to(fc.prepared.dtype)
+    rotated = rotate_images(fc.prepared[:1], theta)
+    fs = fp.spectrum.shape[-2]
+    spec = torch.fft.rfft2(rotated, s=(fs, fs))
+    k = min(n, fs) // 2 - 1
+    norm = rotated.pow(2).sum((-1, -2)).sqrt()
+    vol = translation_volume(fp.spectrum[:1], fp.norm[:1], spec, norm, fs, k)[0]
+    vol = vol.double().cpu().numpy()
+    step = float(res.support[1] - res.support[0])
+    support = (np.arange(2 * k + 1) - k) * step
+    return {
+        "cx": ScoreGrid1D(support, vol.max(axis=1)),
+        "cy": ScoreGrid1D(support, vol.max(axis=0)),
+    }
+
+
 @register_estimator("correlative")
 class CorrelativeEstimator:
     """Fourier correlative scan matching (after Fast-MbyM) as an :class:`Estimator`.
@@ -434,7 +463,7 @@ class CorrelativeEstimator:
                 if len(self._refined) > 2 * max(self.config.cache_size, 1):
                     self._refined.pop(next(iter(self._refined)))
                 res = match_features(fp, fc, self.settings)
-        est = self._to_estimate(res, self._motion.info(current))
+        est = self._to_estimate(res, self._motion.info(current), _whole_profiles(fp, fc, res))
         self._motion.observe(est.mean, dt, current)
         return est
 
@@ -455,14 +484,16 @@ class CorrelativeEstimator:
         if self.uses_fused_feedback:
             self._motion.observe(np.asarray(relative, dtype=np.float64), dt_s, current)
 
-    def _to_estimate(self, res: Any, extra: dict[str, Any]) -> Estimate:
+    def _to_estimate(
+        self, res: Any, extra: dict[str, Any], whole: dict[str, ScoreGrid1D]
+    ) -> Estimate:
         cfg = self.config
         pose = res.pose[0].double().cpu().numpy()
+        support = res.support.double().cpu().numpy()
+        vol = res.volume[0].double().cpu().numpy()
         cov = np.zeros((3, 3))
         cov[:2, :2] = res.translation_cov[0].double().cpu().numpy()
         cov[2, 2] = float(res.theta_var[0])
-        support = res.support.double().cpu().numpy()
-        vol = res.volume[0].double().cpu().numpy()
         # Rotation scores over s ∈ [0, π) as a grid on the branch of the chosen θ.
         scores = res.rotation_scores[0].double().cpu().numpy()
         s = np.arange(scores.size) * res.rotation_step
@@ -474,6 +505,7 @@ class CorrelativeEstimator:
             "tx": ScoreGrid1D(support, vol.max(axis=1) / cfg.matcher.temperature),
             "ty": ScoreGrid1D(support, vol.max(axis=0) / cfg.matcher.temperature),
             "theta": ScoreGrid1D(th[order], scores[order] / cfg.matcher.rotation_temperature),
+            **whole,
         }
         bp = res.branch_peaks[0].double().cpu().numpy()
         info = {
