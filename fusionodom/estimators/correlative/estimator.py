@@ -9,8 +9,10 @@ the decoupled Fourier matcher of :mod:`fusionodom.estimators.correlative`:
 with R from the translation-invariant magnitude spectra and t from the FFT
 correlation of the rotation-compensated scans. Its :class:`~fusionodom.core.Estimate`
 carries the relative pose of the current scan in the previous scan's frame, a
-covariance read from the score surfaces (``softmax(C_xy / τ)`` for the translation,
-``softmax(c / τ_θ)`` for the rotation), the translation correlation volume ``C_xy`` of the search window
+covariance read from the score surfaces (the sub-pixel peak's precision and the
+ambiguity between the peaks of ``C_xy`` for the translation,
+:mod:`~fusionodom.estimators.correlative.covariance`; ``softmax(c / τ_θ)`` for the
+rotation), the translation correlation volume ``C_xy`` of the search window
 (``grids["txy"]``), the whole image's ``C_x`` and ``C_y`` (``grids["cx"]``,
 ``grids["cy"]``, for the softmax fuser) and the rotation scores (``grids["theta"]``).
 
@@ -45,6 +47,7 @@ from numpy.typing import NDArray
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
 from fusionodom.errors import ConfigError
+from fusionodom.estimators.correlative.covariance import translation_covariance
 from fusionodom.estimators.correlative.masked import MaskedMatcher, apply_mask
 from fusionodom.estimators.correlative.matcher import (
     MatcherSettings,
@@ -115,6 +118,12 @@ class CorrelativeConfig:
             blanking, per-range background, speckle detector; ``enabled=False``: raw).
         deskew: motion-distortion and ±βu compensation of the scan image from the body
             velocity (:mod:`fusionodom.radar.deskew`).
+        covariance_temperature: calibrated ``τ_p`` of the translation covariance's
+            peak precision ``τ_p (1 − C*) H⁻¹``
+            (:mod:`fusionodom.estimators.correlative.covariance`; the ambiguity between
+            peaks uses the matcher's ``temperature``); fitted to t_x NEES in [0.5, 2]
+            on the campus and car-park sections of a simulated training log (mixed
+            route, seed 11; ``docs/results.md``).
     """
 
     mode: str = "full-scan"
@@ -128,8 +137,17 @@ class CorrelativeConfig:
     subpixel: SubpixelSettings = SubpixelSettings()
     conditioning: ConditioningSettings = ConditioningSettings()
     deskew: DeskewSettings = DeskewSettings()
+    covariance_temperature: float = 0.003
 
     def __post_init__(self) -> None:
+        if not (
+            isinstance(self.covariance_temperature, (int, float))
+            and self.covariance_temperature > 0
+        ):
+            raise ConfigError(
+                "correlative option covariance_temperature must be a positive number, "
+                f"got {self.covariance_temperature!r}"
+            )
         # Nested settings given as mappings (a JSON config) become their dataclasses.
         for name, cls in (
             ("subpixel", SubpixelSettings),
@@ -492,7 +510,9 @@ class CorrelativeEstimator:
         support = res.support.double().cpu().numpy()
         vol = res.volume[0].double().cpu().numpy()
         cov = np.zeros((3, 3))
-        cov[:2, :2] = res.translation_cov[0].double().cpu().numpy()
+        cov[:2, :2] = translation_covariance(
+            vol, support, cfg.matcher.temperature, cfg.covariance_temperature
+        )
         cov[2, 2] = float(res.theta_var[0])
         # Rotation scores over s ∈ [0, π) as a grid on the branch of the chosen θ.
         scores = res.rotation_scores[0].double().cpu().numpy()
