@@ -44,9 +44,14 @@ def simulated(route: str, duration: float, seed: int, cache: Path | None) -> lis
     return items
 
 
-def route_arguments(description: str) -> argparse.Namespace:
-    """The routes, duration, seed and cache options these benchmarks share, parsed."""
+def route_arguments(description: str, extra=None) -> argparse.Namespace:
+    """The routes, duration, seed and cache options these benchmarks share, parsed.
+
+    ``extra(parser)``, when given, adds a benchmark's own options.
+    """
     ap = argparse.ArgumentParser(description=description)
+    if extra is not None:
+        extra(ap)
     ap.add_argument("--routes", nargs="+", default=["tunnel", "campus", "mixed", "wall"])
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=3)

@@ -255,3 +255,17 @@ def test_config_errors():
         DopplerEstimator(tx_support_m=(5.0, -1.0))
     with pytest.raises(fusionodom.ConfigError):
         DopplerEstimator(radial={"min_range_m": 50.0, "max_range_m": 10.0})
+
+
+def test_radial_measurements_say_where_their_returns_are():
+    # One point at a known range per azimuth (a ring of radius 25 m around the sensor):
+    # each pair's energy-weighted range is that range, to within the return's width.
+    az = np.linspace(0, 2 * np.pi, 720, endpoint=False)
+    ring = Scene(25.0 * np.stack([np.cos(az), np.sin(az)], 1), np.ones(az.size), np.zeros((720, 2)))
+    # No motion distortion (the sensor would move 2 m during the sweep); the ±βu shifts
+    # of the up and down rows (±0.4 m at 8 m/s) average out in the pair.
+    kw = {**KW, "distort": False}
+    s = render_scan(ring, (0, 0, 0), body_velocity=np.array([8.0, 0.0]), chirp="even_up", **kw)
+    m = radial_velocities(s, DopplerConfig().radial)
+    assert m.count > 100 and m.range_m.shape == m.u.shape
+    np.testing.assert_allclose(m.range_m, 25.0, atol=0.5)

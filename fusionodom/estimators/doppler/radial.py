@@ -85,6 +85,8 @@ class RadialMeasurements:
         u: ``(M,)`` sensor velocity along the beam relative to the target (m/s, > 0 closing).
         peak: ``(M,)`` normalised correlation peak.
         pairs_total: number of neighbouring up/down pairs examined.
+        range_m: ``(M,)`` where the pair's returns are: the energy-weighted mean range of
+            its two denoised profiles (m; for residual analysis, not used by the fit).
     """
 
     azimuth: NDArray[np.float64]
@@ -92,6 +94,7 @@ class RadialMeasurements:
     u: NDArray[np.float64]
     peak: NDArray[np.float64]
     pairs_total: int
+    range_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     @property
     def count(self) -> int:
@@ -155,6 +158,17 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     az_u, az_d = scan.azimuths[up], scan.azimuths[down]
     mid = np.mod(az_u + 0.5 * np.angle(np.exp(1j * (az_d - az_u))), 2 * np.pi)
     t = 0.5 * (scan.timestamps[up].astype(np.float64) + scan.timestamps[down].astype(np.float64))
+    rows = torch.from_numpy(first[keep] - r0)
+    energy = (prof[rows] + prof[rows + 1]).double()
+    ranges = scan.range_offset_m + (lo + torch.arange(hi - lo, dtype=torch.float64) + 0.5) * (
+        scan.bin_size_m
+    )
+    centroid = (energy @ ranges) / energy.sum(-1).clamp_min(1e-12)
     return RadialMeasurements(
-        azimuth=mid[keep], time_us=t[keep], u=u[keep], peak=peak[keep], pairs_total=int(up.size)
+        azimuth=mid[keep],
+        time_us=t[keep],
+        u=u[keep],
+        peak=peak[keep],
+        pairs_total=int(up.size),
+        range_m=centroid.numpy(),
     )
