@@ -3,8 +3,10 @@
 Reads a ``fusionodom run`` output's ``steps.csv`` (softmax weights per step) and a
 ``fusionodom demo`` output's ``odometry_*.csv`` (one per method), rebuilds the
 simulated route's sections (campus, link, tunnel, wall) from the same arguments and
-prints, per section, the mean t_x weight each estimator got and, for every method, the
-RMS lateral (t_y) per-frame error in turns (|θ_gt| above a threshold) and elsewhere.
+prints, per section, the mean t_x weight each estimator got, the per-frame t_x RMS error
+of each estimator and of the fused output (the run's ``odometry.csv``) and, for every
+demo method, the RMS lateral (t_y) per-frame error in turns (|θ_gt| above a threshold)
+and elsewhere.
 
     fusionodom demo --out demo_out                       # the mixed route, seed 0
     fusionodom run demo_out/log --out demo_run           # softmax: steps.csv
@@ -68,6 +70,17 @@ def main() -> None:
                 lo, hi = np.nanpercentile(c, [10, 90]) if np.isfinite(c).any() else (np.nan,) * 2
                 cs.append(f"{lo:.3f}–{hi:.3f}")
             print(f"| {k} | {int(m.sum())} | " + " | ".join(ws + cs) + " |")
+        fused = Trajectory.from_csv(args.run / "odometry.csv").relative[:, 0]
+        true = gt.relative[:, 0]
+        cols = [f"{n} t_x RMS (m)" for n in names] + ["fused t_x RMS (m)"]
+        print("\n| section | " + " | ".join(cols) + " |")
+        print("|---|" + "---:|" * len(cols))
+        for k in dict.fromkeys(kind):
+            m = kind[idx] == k
+            errs = [steps.column(f"{n}_x")[m] - true[idx[m]] for n in names]
+            errs.append(fused[idx[m]] - true[idx[m]])
+            rms = [f"{np.sqrt(np.nanmean(e**2)):.4f}" for e in errs]
+            print(f"| {k} | " + " | ".join(rms) + " |")
     if args.demo is not None:
         turn = np.abs(np.degrees(gt.relative[:, 2])) > args.turn_deg
         print(f"\n| method | lateral RMS in turns (m, {int(turn.sum())} frames) | elsewhere (m) |")
