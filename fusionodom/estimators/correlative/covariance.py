@@ -41,7 +41,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.ndimage import maximum_filter
 
 from fusionodom.core.grids import softmax
-from fusionodom.errors import ConfigError
+from fusionodom.errors import check_positive
 
 __all__ = ["peak_hessian", "translation_covariance"]
 
@@ -90,11 +90,8 @@ def translation_covariance(
     Returns:
         ``(2, 2)`` covariance; see the module docstring.
     """
-    if not (temperature > 0 and peak_temperature > 0):
-        raise ConfigError(
-            "covariance temperatures must be positive, got "
-            f"{temperature} and {peak_temperature}"
-        )
+    check_positive("covariance temperature", temperature)
+    check_positive("covariance peak temperature", peak_temperature)
     v = np.asarray(volume, dtype=np.float64)
     s = np.asarray(support, dtype=np.float64)
     res = float(s[1] - s[0])

@@ -46,7 +46,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_positive
 from fusionodom.estimators.correlative.covariance import translation_covariance
 from fusionodom.estimators.correlative.masked import MaskedMatcher, apply_mask
 from fusionodom.estimators.correlative.matcher import (
@@ -140,14 +140,7 @@ class CorrelativeConfig:
     covariance_temperature: float = 0.003
 
     def __post_init__(self) -> None:
-        if not (
-            isinstance(self.covariance_temperature, (int, float))
-            and self.covariance_temperature > 0
-        ):
-            raise ConfigError(
-                "correlative option covariance_temperature must be a positive number, "
-                f"got {self.covariance_temperature!r}"
-            )
+        check_positive("correlative option covariance_temperature", self.covariance_temperature)
         # Nested settings given as mappings (a JSON config) become their dataclasses.
         for name, cls in (
             ("subpixel", SubpixelSettings),
