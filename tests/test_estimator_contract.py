@@ -68,7 +68,7 @@ def _check_estimate(e: Estimate, name: str) -> None:
         np.testing.assert_allclose(e.cov, e.cov.T, rtol=0, atol=1e-12)
         assert np.linalg.eigvalsh(e.cov).min() > 0
     for key, g in e.grids.items():
-        assert key in ("tx", "ty", "theta", "txy")
+        assert key in ("tx", "ty", "theta", "txy", "cx", "cy")
         if key == "txy":
             assert isinstance(g, ScoreGrid2D)
             assert g.scores.shape == (g.support_x.size, g.support_y.size)

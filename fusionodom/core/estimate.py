@@ -40,7 +40,9 @@ class Estimate:
             modulation, degenerate input); ``mean`` and ``cov`` are then placeholders
             that no consumer may use.
         grids: named score grids: ``"tx"``, ``"ty"``, ``"theta"`` (:class:`ScoreGrid1D`)
-            and ``"txy"`` (:class:`ScoreGrid2D`, the translation volume), when available.
+            and ``"txy"`` (:class:`ScoreGrid2D`, the translation volume), when available;
+            a scan matcher may add ``"cx"``, ``"cy"`` (:class:`ScoreGrid1D`, its
+            correlation over every shift of the image, max over the other axis).
         info: small diagnostics (floats or strings): e.g. ``"vx"`` (m/s), ``"reason"``.
 
     """
