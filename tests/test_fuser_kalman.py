@@ -131,6 +131,24 @@ def test_reinitialises_after_persistent_rejections():
     assert fuser.state[0] == pytest.approx(24.0, rel=1e-3)
 
 
+def test_reinitialises_when_the_only_theta_sensor_stays_rejected():
+    # Doppler (θ blind) keeps agreeing with the state while the scan matcher, the only
+    # estimate observing θ, reports a real change of yaw rate (0 → 2 rad/s) that the
+    # gate rejects: after max_rejected_steps steps the filter re-initialises on it
+    # instead of running on a predicted yaw rate for ever.
+    fuser = KalmanFuser(max_rejected_steps=3)
+    c = np.diag([1e-4, 1e-4, 1e-6])
+    d = est([2.5, 0.0, 0.0], np.diag([1e-4, 1e-4, UNOBSERVED_VARIANCE]), "doppler")
+    for _ in range(10):
+        fuser.update({"correlative": est([2.5, 0.0, 0.0], c, "correlative"), "doppler": d}, 0.25)
+    turned = est(list(exp(np.array([2.5 / 0.25, 0.0, 2.0]) * 0.25)), c, "correlative")
+    infos = [fuser.update({"correlative": turned, "doppler": d}, 0.25).info for _ in range(4)]
+    assert [i["gated_correlative"] for i in infos[:2]] == [1.0, 1.0]
+    assert [i["gated_doppler"] for i in infos[:2]] == [0.0, 0.0]
+    assert infos[2]["reinitialised"] == 1.0
+    assert fuser.state[2] == pytest.approx(2.0, rel=0.05)
+
+
 def test_nothing_valid_coasts_and_returns_invalid():
     fuser = KalmanFuser()
     c = np.diag([1e-3, 1e-3, 1e-5])

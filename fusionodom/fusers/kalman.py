@@ -23,9 +23,11 @@ Estimates are applied one after another (filterpy's ``update`` with per-call ``H
 ``R``), most consistent first (smallest normalised innovation squared against the
 prediction); each is gated before its update: it is rejected when
 ``yᵀ S⁻¹ y > χ²_m(gate_probability)`` with ``m`` observed components, innovation ``y``
-and ``S = H P Hᵀ + R`` against the current state. If every valid estimate has been
-rejected ``max_rejected_steps`` steps in a row the filter assumes it has lost track,
-resets its covariance to the uninformative prior and accepts that step's estimates.
+and ``S = H P Hᵀ + R`` against the current state. If, ``max_rejected_steps`` steps in a
+row, some state component observed by a valid estimate was observed by no accepted one
+(every estimate rejected; or Doppler, blind to θ, accepted while the scan matcher, the
+only θ sensor, is rejected), the filter assumes it has lost track, resets its
+covariance to the uninformative prior and accepts that step's estimates.
 
 The output is the relative pose ``exp(x dt)`` with covariance
 ``J_exp (P dt²) J_expᵀ``; a state component never measured since :meth:`reset` is
@@ -79,8 +81,9 @@ class KalmanConfig:
         gate_probability: chi-square gate probability (e.g. 0.99 rejects innovations
             beyond the 99th percentile); ``None`` disables gating.
         measurement_jacobian: ``"first-order"`` or ``"dt-scaling"`` (module docstring).
-        max_rejected_steps: after this many consecutive steps with every valid
-            estimate gated out, the filter re-initialises (module docstring).
+        max_rejected_steps: after this many consecutive steps with a state component
+            whose every observing estimate was gated out, the filter re-initialises
+            (module docstring).
 
     """
 
@@ -234,7 +237,12 @@ class KalmanFuser(ConfiguredFuser[KalmanConfig]):
             accepted.append(k)
 
         reinitialised = False
-        if rejected and not accepted:
+        # A state component that some valid estimate observes but no accepted one does
+        # (all estimates rejected; or Doppler accepted while the only θ-observing matcher
+        # is rejected) is running on prediction alone against its own sensor.
+        seen = np.any([meas[k].observed for k in order], axis=0)
+        kept = np.any([meas[k].observed for k in accepted], axis=0) if accepted else False
+        if np.any(seen & ~kept):
             self._rejected_run += 1
             if self._rejected_run >= cfg.max_rejected_steps:
                 # Lost track (e.g. a real acceleration beyond the model): start afresh.
