@@ -60,7 +60,7 @@ def nis(kf, e, dt):
 
 
 def test_dt_scaling_option_is_plain_division():
-    fuser = KalmanFuser(measurement_jacobian="dt-scaling")
+    fuser = KalmanFuser(measurement_jacobian="dt-scaling", accel_noise=(1.0, 0.5, 0.5))
     kf = KalmanFilter(dim_x=3, dim_z=3)
     kf.x, kf.P, kf.F = np.zeros((3, 1)), np.eye(3) * UNOBSERVED_VARIANCE, np.eye(3)
     c = np.diag([0.01, 0.02, 1e-4])
@@ -136,7 +136,7 @@ def test_reinitialises_when_the_only_theta_sensor_stays_rejected():
     # estimate observing θ, reports a real change of yaw rate (0 → 2 rad/s) that the
     # gate rejects: after max_rejected_steps steps the filter re-initialises on it
     # instead of running on a predicted yaw rate for ever.
-    fuser = KalmanFuser(max_rejected_steps=3)
+    fuser = KalmanFuser(max_rejected_steps=3, accel_noise=(1.0, 0.5, 0.5))
     c = np.diag([1e-4, 1e-4, 1e-6])
     d = est([2.5, 0.0, 0.0], np.diag([1e-4, 1e-4, UNOBSERVED_VARIANCE]), "doppler")
     for _ in range(10):
@@ -150,7 +150,7 @@ def test_reinitialises_when_the_only_theta_sensor_stays_rejected():
 
 
 def test_nothing_valid_coasts_and_returns_invalid():
-    fuser = KalmanFuser()
+    fuser = KalmanFuser(accel_noise=(1.0, 0.5, 0.5))
     c = np.diag([1e-3, 1e-3, 1e-5])
     fuser.update({"s": est([2.5, 0.0, 0.01], c, "s")}, 0.25)
     p = fuser.state_cov

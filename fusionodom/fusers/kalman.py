@@ -78,6 +78,9 @@ class KalmanConfig:
         estimators: estimator names to use; ``None`` uses every valid estimate given.
         accel_noise: ``(σ_ax, σ_ay, σ_α)``, the spectral densities' square roots of the
             white acceleration (m s^-3/2, m s^-3/2, rad s^-3/2): ``Q = diag(σ²) dt``.
+            σ_α = 2 (was 0.5): with the scan matcher's sub-pixel covariance, 0.5 gated
+            the matcher out in campus turns; on a training log (mixed, seed 11) 2 gave
+            1.89 % / 11.4 °/km against 4.66 % / 19.6 °/km (``docs/results.md``).
         gate_probability: chi-square gate probability (e.g. 0.99 rejects innovations
             beyond the 99th percentile); ``None`` disables gating.
         measurement_jacobian: ``"first-order"`` or ``"dt-scaling"`` (module docstring).
@@ -88,7 +91,7 @@ class KalmanConfig:
     """
 
     estimators: tuple[str, ...] | None = None
-    accel_noise: tuple[float, float, float] = (1.0, 0.5, 0.5)
+    accel_noise: tuple[float, float, float] = (1.0, 0.5, 2.0)
     gate_probability: float | None = 0.99
     measurement_jacobian: str = "first-order"
     max_rejected_steps: int = 4
