@@ -27,7 +27,7 @@ the campus and 0.05 in the tunnel, against c_D ≈ 0.65 for the Doppler grid on 
 the matcher takes the forward translation on about 40 % of the campus frames and none
 of the tunnel's. That is the paper's rule; it hands over on the *sharpness* of the
 matcher's peak, not on its accuracy relative to Doppler's, and on these simulated logs
-Doppler's t_x is 5–40× more accurate everywhere, so the handover costs accuracy there
+Doppler's t_x is 2–40× more accurate everywhere, so the handover costs accuracy there
 (measured in ``docs/results.md``).
 
 Resampling (``resample``): ``"paper"`` (default) is step 2 as written: the profile's
