@@ -22,13 +22,13 @@ correlation peak stands out from the *rest of the image's* shifts. The search wi
 alone is mostly peak (a raw radar correlation is a 1–2 m wide hill): 33 bins resized to
 127 spread the peak over ~15 bins, and c_S stays at 0.03–0.06 on feature-rich and
 tunnel scenes alike. Over the whole image the same peak stands on a long flat floor:
-on simulated validation logs (seed 3, ``docs/results.md``) the median c_S is 0.61 on
+on simulated validation logs (20 s, seed 3) the median c_S is 0.61 on
 the campus and 0.05 in the tunnel, against c_D ≈ 0.65 for the Doppler grid on both, so
 the matcher takes the forward translation on about 40 % of the campus frames and none
 of the tunnel's. That is the paper's rule; it hands over on the *sharpness* of the
 matcher's peak, not on its accuracy relative to Doppler's, and on these simulated logs
 Doppler's t_x is 2–40× more accurate everywhere, so the handover costs accuracy there
-(measured in ``docs/results.md``).
+(the demo log's sections: ``docs/results.md``).
 
 Resampling (``resample``): ``"paper"`` (default) is step 2 as written: the profile's
 ``n`` bins become ``b`` bins whatever their metric span. ``"metric"`` (an extension)
