@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -48,12 +49,19 @@ def _scans(log_dir: str, n: int):
 
 
 def stream(estimator_name: str, scans, rounds: int):
-    """Per-step time of ``estimator.estimate(prev, cur)`` over a stream (fresh estimator)."""
+    """Per-step time of ``estimator.estimate(prev, cur)`` over a stream (fresh estimator).
+
+    Each round gets fresh scan objects: per-scan results are cached by scan identity,
+    in the estimator and in the process-wide store the estimators share (the Doppler
+    fit), so reusing the objects would time cache hits instead of the work.
+    """
     state = {}
+    copies = iter([[replace(s) for s in scans] for _ in range(rounds + 1)])
 
     def run():
         est = create_estimator(estimator_name)
-        for a, b in zip(scans[:-1], scans[1:], strict=True):
+        fresh = next(copies)
+        for a, b in zip(fresh[:-1], fresh[1:], strict=True):
             est.estimate(a, b)
         state["n"] = len(scans) - 1
 

@@ -244,22 +244,31 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         add("## Where the time goes (400×3600, CPU per scan)")
         add("")
         total = s3600["cpu_ms_per_scan"]
+        def stage(prefix: str) -> float | None:
+            t = next((v for k, v in st.items() if k.startswith(prefix)), None)
+            return None if t is None else t["cpu_median_s"] * 1e3
+
+        # The Doppler fit of a scan is computed once and shared by the `doppler`
+        # estimator and the correlative de-skew: each stream alone includes it, so it is
+        # its own part here and subtracted from both.
+        fit = stage("Doppler stage alone 400×3600") or 0.0
+        corr, dop, soft = (stage("estimator 'correlative'"), stage("estimator 'doppler'"),
+                           stage("fuser 'softmax'"))
         parts = {
-            "PNG decode": next((v for k, v in st.items() if k.startswith("PNG decode 400×3600")),
-                               None),
-            "correlative estimator (image + matcher)": next(
-                (v for k, v in st.items() if k.startswith("estimator 'correlative'")), None),
-            "doppler estimator": next(
-                (v for k, v in st.items() if k.startswith("estimator 'doppler'")), None),
-            "softmax fuser": st.get("fuser 'softmax', per update"),
+            "PNG decode": stage("PNG decode 400×3600"),
+            "Doppler velocity fit (radial + fit; shared by both estimators)": fit,
+            "correlative beyond the fit (image, de-skew, refine, matcher, profiles)":
+                None if corr is None else max(corr - fit, 0.0),
+            "doppler beyond the fit (interval, grid)":
+                None if dop is None else max(dop - fit, 0.0),
+            "softmax fuser": soft,
         }
         add(_row("part", "CPU ms/scan", "share of the end-to-end CPU time"))
         add(_row(*["---"] * 3))
         acc = 0.0
-        for name, t in parts.items():
-            if t is None:
+        for name, ms in parts.items():
+            if ms is None:
                 continue
-            ms = t["cpu_median_s"] * 1e3
             acc += ms
             add(_row(name, f"{ms:.1f}", f"{100 * ms / total:.0f} %"))
         add(_row("rest (pipeline, bookkeeping, read-ahead thread)", f"{total - acc:.1f}",
