@@ -13,13 +13,18 @@ from test_correlation_core import RES, N, blob_image, scene
 import fusionodom
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.correlative import (
+    CorrelativeConfig,
     MaskedMatcher,
     MatcherSettings,
     match_images,
     scan_image,
 )
+from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
 from fusionodom.estimators.learned import MaskNet
+from fusionodom.geometry import log as se2_log
 from fusionodom.io import RadarLog
+from fusionodom.radar.conditioning import ConditioningSettings
+from fusionodom.radar.deskew import DeskewSettings
 from fusionodom.train import MaskPairDataset, fit
 
 TRUTH = (1.3, -0.6, np.deg2rad(4.0))
@@ -71,12 +76,28 @@ def test_gradients_reach_the_mask_through_the_matcher_and_lower_the_loss():
 
 def test_training_through_the_matcher_then_the_estimator_uses_the_checkpoint(tmp_path):
     tr, va = tiny_log(tmp_path / "tr", seed=21), tiny_log(tmp_path / "va", seed=22)
-    cfg = tiny_mask(epochs=1)
+    cfg = dataclasses.replace(
+        tiny_mask(epochs=1),
+        conditioning=ConditioningSettings(min_range_m=3.0),
+        deskew=DeskewSettings(refine=False, iterations=2),
+    )
     r = fit(cfg, [tr], [va], tmp_path / "g.pt", progress=False, max_steps=2)
     assert r.history[0]["val_samples"] == len(RadarLog(va)) - 1
     est = fusionodom.create_estimator("correlative", mask=str(r.best))
     assert (est.config.mode, est.config.cart_pixels, est.config.resolution_m) == (
         "2-channel-doppler", 64, 0.5)
+    # The conditioning and de-skew it was trained with are adopted from the checkpoint …
+    assert est.config.conditioning == ConditioningSettings(min_range_m=3.0)
+    assert est.config.deskew == DeskewSettings(refine=False, iterations=2)
+    same = fusionodom.create_estimator("correlative", mask=str(r.best), deskew={"refine": False})
+    assert same.config.deskew == est.config.deskew
+    # … and contradicting options are refused, naming the field.
+    with pytest.raises(ConfigError, match=r"deskew\.refine=True \(checkpoint: False\)"):
+        fusionodom.create_estimator("correlative", mask=str(r.best), deskew={"refine": True})
+    with pytest.raises(ConfigError, match=r"conditioning\.min_range_m=2\.5 \(checkpoint: 3\.0\)"):
+        fusionodom.create_estimator(
+            "correlative", mask=str(r.best), conditioning=ConditioningSettings()
+        )
     lg = RadarLog(va)
     e = est.estimate(lg[1], lg[2])
     assert e.valid
@@ -96,8 +117,6 @@ def test_training_through_the_matcher_then_the_estimator_uses_the_checkpoint(tmp
 def test_pair_mirror_flips_both_images_and_the_labels(tmp_path):
     lg = tiny_log(tmp_path / "m", seed=23)
     image = tiny_mask().image_spec()
-    from fusionodom.estimators.correlative import CorrelativeConfig
-
     cc = CorrelativeConfig(mode=image["mode"], cart_pixels=64, cart_resolution_m=0.5)
     plain = MaskPairDataset([lg], cc, mirror_prob=0.0)[2]
     flip = MaskPairDataset([lg], cc, mirror_prob=1.0)[2]
@@ -109,6 +128,23 @@ def test_pair_mirror_flips_both_images_and_the_labels(tmp_path):
     r0 = match_images(plain[0][0], plain[1][0], s)
     r1 = match_images(flip[0][0], flip[1][0], s)
     np.testing.assert_allclose(r1.pose[0].numpy(), r0.pose[0].numpy() * [1, -1, -1], atol=0.05)
+
+
+def test_training_images_are_de_skewed_as_at_inference(tmp_path):
+    lg = RadarLog(tiny_log(tmp_path / "d", seed=24))
+    cc = CorrelativeConfig(mode="2-channel-doppler", cart_pixels=64, cart_resolution_m=0.5,
+                           deskew=DeskewSettings(refine=False))
+    k = 3
+    _, cur, _ = MaskPairDataset([lg.path], cc)[k - 1]  # the pair (k−1, k)
+    # Reference: the scan's own Doppler velocity, and the yaw rate of the last pair the
+    # estimator would have estimated before imaging scan k (k−2 → k−1), from the truth.
+    fit_ = scan_velocity(lg[k], DopplerConfig())
+    dt = (int(lg.timestamps[k - 1]) - int(lg.timestamps[k - 2])) * 1e-6
+    w = se2_log(lg.gt_relative(k - 1))[2] / dt
+    want = scan_image(lg[k], cc, np.array([fit_.v[0], fit_.v[1], w]))
+    np.testing.assert_allclose(cur.numpy(), want, atol=1e-6)
+    plain = scan_image(lg[k], cc)  # the image without de-skew differs
+    assert np.abs(plain - want).max() > 0.05
 
 
 def test_nested_and_flat_matcher_options_agree():

@@ -15,18 +15,27 @@ Choices the paper leaves open are fields here, each with the value used and why:
   ``(k−1, k)`` against ``T_{k−1,k}``.
 - ``max_translation_m`` (G's matcher window) and the soft-argmax ``temperature``: the
   matcher's settings (``matcher``); ``cpu`` uses 180 rotation bins at 128 px.
+- G's images are the correlative estimator's own (:func:`~fusionodom.estimators.
+  correlative.scan_image`) with the same ``conditioning`` and ``deskew`` settings as at
+  inference; the checkpoint records them and ``create_estimator("correlative",
+  mask=CKPT)`` adopts them. ``cpu`` de-skews without the second (``refine``) pass, which
+  doubles the per-scan cost at inference.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.correlative import CORRELATIVE_MODES, MatcherSettings
 from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
+from fusionodom.estimators.learned.checkpoint import as_plain
 from fusionodom.estimators.learned.device import resolve_device
+from fusionodom.radar.conditioning import ConditioningSettings
+from fusionodom.radar.deskew import DeskewSettings
 
 __all__ = ["PROFILES", "TASKS", "OptimConfig", "DaveTrainConfig", "MaskTrainConfig", "profile"]
 
@@ -117,6 +126,12 @@ class MaskTrainConfig:
         cart_pixels: Cartesian image size.
         resolution_m: Cartesian resolution (m/pixel).
         antialias_range: range anti-aliasing of the Cartesian conversion.
+        conditioning: cleaning of the polar scan before the projection, as the
+            correlative estimator's ``conditioning``.
+        deskew: motion compensation of the images, as the estimator's ``deskew``; the
+            body velocity is the scan's own Doppler fit (``velocity_source="auto"``)
+            with the yaw rate of the ground truth where inference uses its estimate
+            (:func:`fusionodom.train.datasets.training_twist`).
         matcher: the matcher's settings (its ``temperature`` is the soft-argmax τ).
         optim: the fitting.
         rotation_weight: weight of the θ L1 term.
@@ -127,11 +142,19 @@ class MaskTrainConfig:
     cart_pixels: int = 128
     resolution_m: float = 0.5
     antialias_range: bool = True
+    conditioning: ConditioningSettings = field(default_factory=ConditioningSettings)
+    deskew: DeskewSettings = field(default_factory=DeskewSettings)
     matcher: MatcherSettings = field(default_factory=MatcherSettings)
     optim: OptimConfig = field(default_factory=OptimConfig)
     rotation_weight: float = 10.0
 
     def __post_init__(self) -> None:
+        for name, cls in (("conditioning", ConditioningSettings), ("deskew", DeskewSettings)):
+            value = getattr(self, name)
+            if isinstance(value, Mapping):  # from a checkpoint's plain config
+                object.__setattr__(self, name, cls(**value))
+            elif not isinstance(value, cls):
+                raise ConfigError(f"mask training {name} must be a {cls.__name__}")
         if self.mode not in CORRELATIVE_MODES:
             raise ConfigError(f"mask input must be one of {CORRELATIVE_MODES}, got {self.mode!r}")
         chans = 2 if self.mode == "2-channel-doppler" else 1
@@ -150,6 +173,8 @@ class MaskTrainConfig:
             "cart_pixels": self.cart_pixels,
             "resolution_m": float(self.resolution_m),
             "antialias_range": self.antialias_range,
+            "conditioning": as_plain(self.conditioning),
+            "deskew": as_plain(self.deskew),
         }
 
 
@@ -192,6 +217,7 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
         net=MaskNetConfig(backbone="test_resnet", stride=8, aspp_channels=32, norm="batch"),
         cart_pixels=128,
         resolution_m=0.5,
+        deskew=DeskewSettings(refine=False),
         matcher=MatcherSettings(max_translation_m=8.0, n_angles=180, resolve_180=False),
         optim=OptimConfig(lr=1e-3, batch_size=8, epochs=100, num_workers=1),
     )

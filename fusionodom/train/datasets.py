@@ -14,6 +14,13 @@ its zig-zag encodes. Each sample's draw depends only on ``(seed, epoch, index)``
 runs are reproducible whatever the number of workers: a sampler may yield
 ``(index, epoch)`` keys (:class:`EpochKeys`), which reach persistent workers too.
 
+G's images are built by the correlative estimator's own :func:`~fusionodom.estimators.
+correlative.scan_image` with its ``conditioning`` and ``deskew`` settings, so training
+sees what inference sees; the de-skew twist of each scan comes from the estimator's
+:class:`~fusionodom.estimators.motion_source.MotionSource` (the scan's Doppler fit for
+the velocity), fed the ground truth where inference feeds its own last estimate
+(:func:`training_twist`).
+
 With ``cache=True`` each decoded sample (before augmentation) is kept in memory by the
 process that decoded it, so only the first epoch pays for decoding (DAVE-NN's ``ncc``
 input is 36 kB a scan; G's 128² 2-channel image 128 kB).
@@ -33,9 +40,18 @@ from torch.utils.data import Dataset, Sampler
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.correlative import CorrelativeConfig, scan_image
 from fusionodom.estimators.learned import DaveInputConfig, dave_input
+from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.io import RadarLog
+from fusionodom.radar.deskew import DeskewSettings
 
-__all__ = ["DaveScanDataset", "MaskPairDataset", "EpochKeys", "ShardSampler", "mirror_target"]
+__all__ = [
+    "DaveScanDataset",
+    "MaskPairDataset",
+    "EpochKeys",
+    "ShardSampler",
+    "mirror_target",
+    "training_twist",
+]
 
 log = logging.getLogger(__name__)
 
@@ -43,6 +59,29 @@ log = logging.getLogger(__name__)
 def mirror_target(target: np.ndarray) -> np.ndarray:
     """``(t_x, t_y, θ)`` of the mirrored drive: ``(t_x, −t_y, −θ)``."""
     return target * np.array([1.0, -1.0, -1.0])
+
+
+def training_twist(
+    lg: RadarLog, k: int, settings: DeskewSettings
+) -> np.ndarray | None:
+    """The de-skew twist ``(v_x, v_y, ω)`` of scan ``k`` as inference would use it.
+
+    The correlative estimator images scan ``k`` with :class:`MotionSource`: the linear
+    velocity from the scan's own Doppler fit (``velocity_source`` ``auto``/``doppler``),
+    the yaw rate (and, for ``previous``, everything) from its last estimate: that of
+    the pair ``(k−1, k)`` with ``refine`` (the second pass), else of ``(k−2, k−1)``.
+    Training uses the same source with the ground truth of that pair in place of the
+    estimate (at the start of a log, the first pair's). ``None``: no compensation.
+    """
+    if not settings.active:
+        return None
+    motion = MotionSource(settings)
+    j = min(max(k if settings.refine else k - 1, 1), len(lg) - 1)
+    pose = lg.gt_relative(j)
+    t = lg.timestamps
+    if pose is not None:
+        motion.observe(pose, (int(t[j]) - int(t[j - 1])) * 1e-6, lg[j])
+    return motion.twist(lg[k])
 
 
 class EpochKeys(Sampler):
@@ -197,8 +236,9 @@ class MaskPairDataset(_LogDataset):
     """Consecutive scan pairs as Cartesian images and their relative pose (G).
 
     Items are ``(prev, cur, target)``: two ``(C, N, N)`` float32 images in the
-    correlative estimator's form for ``image`` and the ``(3,)`` float32 ground truth
-    of scan k in scan k−1's frame.
+    correlative estimator's form for ``image`` (conditioned and de-skewed by its
+    settings, :func:`training_twist`) and the ``(3,)`` float32 ground truth of scan k
+    in scan k−1's frame.
     """
 
     def __init__(
@@ -218,7 +258,11 @@ class MaskPairDataset(_LogDataset):
             yield k, lg.gt_relative(k)
 
     def _image(self, li: int, k: int) -> np.ndarray:
-        return self._memo((li, k), lambda: scan_image(self.log(li)[k], self.image))
+        def make() -> np.ndarray:
+            lg = self.log(li)
+            return scan_image(lg[k], self.image, training_twist(lg, k, self.image.deskew))
+
+        return self._memo((li, k), make)
 
     def __getitem__(
         self, key: int | tuple[int, int]

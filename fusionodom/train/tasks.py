@@ -100,6 +100,8 @@ class MaskTask:
             cart_pixels=c.cart_pixels,
             cart_resolution_m=c.resolution_m,
             antialias_range=c.antialias_range,
+            conditioning=c.conditioning,
+            deskew=c.deskew,
             matcher=c.matcher,
         )
 

@@ -35,6 +35,7 @@ first image channel.
 from __future__ import annotations
 
 import dataclasses
+import logging
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -76,6 +77,8 @@ __all__ = [
     "conditioned_polar",
     "scan_image",
 ]
+
+log = logging.getLogger(__name__)
 
 CORRELATIVE_MODES = ("no-doppler-400", "no-doppler-200", "full-scan", "2-channel-doppler")
 
@@ -215,7 +218,12 @@ def _adopt_mask_geometry(
     image: Mapping[str, Any],
     source: str,
 ) -> dict[str, Any]:
-    """Options with the mask checkpoint's image settings, refusing contradictions."""
+    """Options with the mask checkpoint's image settings, refusing contradictions.
+
+    The settings are the mode and geometry and (checkpoints since issue 12) the
+    ``conditioning`` and ``deskew`` the mask was trained with; a checkpoint without the
+    latter keeps the estimator's own, with a warning.
+    """
     wanted = {
         "mode": image["mode"],
         "cart_pixels": int(image["cart_pixels"]),
@@ -232,12 +240,33 @@ def _adopt_mask_geometry(
         if abs(res - wanted["cart_resolution_m"]) > 1e-9:
             clash.append(f"max_range_m={given['max_range_m']!r} (checkpoint resolution "
                          f"{wanted['cart_resolution_m']} m/px)")
+    default = CorrelativeConfig()
     if config is not None:  # fields the given config sets away from the defaults
-        default = CorrelativeConfig()
         for key, value in wanted.items():
             have = getattr(config, key)
             if key not in given and have != getattr(default, key) and have != value:
                 clash.append(f"config.{key}={have!r} (checkpoint: {value!r})")
+    # Conditioning and de-skew (recorded since issue 12): a nested option may set some
+    # fields; each one given must agree with the checkpoint's.
+    for key, cls in (("conditioning", ConditioningSettings), ("deskew", DeskewSettings)):
+        if key not in image:
+            log.warning(
+                "WARNING: mask %s records no %s settings (an older checkpoint); the "
+                "estimator's are used and may differ from its training images", source, key
+            )
+            continue
+        stored = cls(**image[key])
+        wanted[key] = stored
+        if key in given:
+            value = given[key]
+            fields = dict(value) if isinstance(value, Mapping) else dataclasses.asdict(value)
+            clash += [
+                f"{key}.{f}={v!r} (checkpoint: {getattr(stored, f)!r})"
+                for f, v in fields.items()
+                if getattr(stored, f, object()) != v
+            ]
+        elif config is not None and getattr(config, key) not in (stored, getattr(default, key)):
+            clash.append(f"config.{key}={getattr(config, key)!r} (checkpoint: {stored!r})")
     if clash:
         raise ConfigError(
             f"the mask {source} was trained on other images: {', '.join(clash)}; drop these "
