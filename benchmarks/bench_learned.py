@@ -12,7 +12,7 @@ the profile's architecture with their initial weights are saved to a temporary f
 Times are medians over repeats (a shared 2-core machine: single runs are noisy).
 
     PYTHONPATH=. .venv/bin/python benchmarks/bench_learned.py --log data/sim/test/tunnel_s3001 \\
-        --val-log SHORT_LOG [--dave D.pt --mask M.pt] [--scans 24] [--steps 3]
+        --val-log SHORT_LOG [--dave D.pt --mask M.pt] [--scans 24] [--steps 3] [--threads 1 2]
 """
 
 from __future__ import annotations
@@ -48,7 +48,10 @@ def initial_checkpoints(tmp: Path) -> tuple[str, str]:
     return out[0], out[1]
 
 
-def inference(log: RadarLog, dave: str, mask: str, n: int, repeats: int) -> dict:
+def inference(log: RadarLog, dave: str, mask: str, n: int, repeats: int, threads: int) -> dict:
+    # torch's intra-op threads: on 2 cores, 2 threads thrash as soon as any other
+    # process runs (0.3 against 1.9 scans/s at load 6, the checkpoints' refine=True).
+    torch.set_num_threads(threads)
     scans = [log[i] for i in range(min(n, len(log)))]
     rates = []
     for _ in range(repeats):
@@ -87,7 +90,10 @@ def main() -> None:
     ap.add_argument("--scans", type=int, default=24)
     ap.add_argument("--repeats", type=int, default=3)
     ap.add_argument("--steps", type=int, default=3)
-    ap.add_argument("--profiles", nargs="+", default=["cpu", "paper"])
+    ap.add_argument("--profiles", nargs="*", default=["cpu", "paper"],
+                    help="training profiles timed (none: inference only); default cpu paper")
+    ap.add_argument("--threads", type=int, nargs="+", default=[1, 2],
+                    help="torch intra-op thread counts the inference is timed with; default 1 2")
     args = ap.parse_args()
     log = RadarLog(args.log)
     result: dict = {"log": args.log, "torch_threads": torch.get_num_threads()}
@@ -96,8 +102,12 @@ def main() -> None:
         if dave is None or mask is None:
             d0, m0 = initial_checkpoints(Path(tmp))
             dave, mask = dave or d0, mask or m0
-        result["inference_cpu_profile"] = inference(log, dave, mask, args.scans, args.repeats)
-    print(json.dumps(result, indent=2), flush=True)
+        for n in args.threads:
+            result[f"inference_cpu_profile_threads{n}"] = inference(
+                log, dave, mask, args.scans, args.repeats, n
+            )
+            print(json.dumps(result, indent=2), flush=True)
+    torch.set_num_threads(args.threads[0])
     result["training"] = {}
     for prof in args.profiles:
         for task in ("dave", "mask"):

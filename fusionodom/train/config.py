@@ -18,8 +18,11 @@ Choices the paper leaves open are fields here, each with the value used and why:
 - G's images are the correlative estimator's own (:func:`~fusionodom.estimators.
   correlative.scan_image`) with the same ``conditioning`` and ``deskew`` settings as at
   inference; the checkpoint records them and ``create_estimator("correlative",
-  mask=CKPT)`` adopts them. ``cpu`` de-skews without the second (``refine``) pass, which
-  doubles the per-scan cost at inference.
+  mask=CKPT)`` adopts them. Both profiles de-skew with the matcher's previous estimate
+  (``velocity_source="previous"``): the paper's masks use no Doppler velocity, and the
+  benchmark's scan-matching rows are configured so. ``cpu`` also leaves out the second
+  (``refine``) pass, which triples the per-scan cost at inference (2.9 against 8.5
+  scans/s for the matcher with G, ``benchmarks/bench_learned.py``).
 """
 
 from __future__ import annotations
@@ -210,6 +213,7 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
             net=MaskNetConfig(backbone="efficientnet_b0", stride=8, aspp_channels=128),
             cart_pixels=255,
             resolution_m=0.5,
+            deskew=DeskewSettings(velocity_source="previous"),
             matcher=MatcherSettings(max_translation_m=8.0, n_angles=720),
             optim=OptimConfig(lr=1e-4, batch_size=8, epochs=50, num_workers=4),
         )
@@ -217,7 +221,7 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
         net=MaskNetConfig(backbone="test_resnet", stride=8, aspp_channels=32, norm="batch"),
         cart_pixels=128,
         resolution_m=0.5,
-        deskew=DeskewSettings(refine=False),
+        deskew=DeskewSettings(velocity_source="previous", refine=False),
         matcher=MatcherSettings(max_translation_m=8.0, n_angles=180, resolve_180=False),
         optim=OptimConfig(lr=1e-3, batch_size=8, epochs=100, num_workers=1),
     )

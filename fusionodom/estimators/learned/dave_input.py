@@ -105,6 +105,11 @@ class DaveInputConfig:
 def _polar_window(scan: RadarScan, cfg: DaveInputConfig) -> NDArray[np.float32]:
     """``(2, n_rows, n_columns)`` up/down rows resampled onto the fixed metric window."""
     img, _ = doppler_channels(scan)  # (2, A/2, B) in [0, 1]
+    a = img.shape[1]
+    if cfg.n_rows < a:
+        # Both resamplings are linear and separable: the azimuth one first, on fewer
+        # rows the range integral then costs a fraction (n_rows / (A/2)) of the time.
+        img = _resample_rows(img.astype(np.float32, copy=False), cfg.n_rows)
     # Each column is the mean power over its range interval [r − step/2, r + step/2]:
     # the integral of the piecewise-constant bins, read off their running sum at the
     # column edges. Exact for any bin size, coarser or finer than the step; beyond the
@@ -120,14 +125,18 @@ def _polar_window(scan: RadarScan, cfg: DaveInputConfig) -> NDArray[np.float32]:
     frac = pos - i0
     at = run[..., i0] + frac * (run[..., i0 + 1] - run[..., i0])
     out = (np.diff(at, axis=-1) * (b / cfg.range_step_m)).astype(np.float32)
-    # Azimuth pairs resampled to n_rows (linear, periodic in azimuth).
-    a = out.shape[1]
-    if a != cfg.n_rows:
-        pos = (np.arange(cfg.n_rows) + 0.5) * a / cfg.n_rows - 0.5
-        j0 = np.floor(pos).astype(np.int64)
-        f = (pos - j0).astype(np.float32)[None, :, None]
-        out = out[:, j0 % a] * (1.0 - f) + out[:, (j0 + 1) % a] * f
+    if out.shape[1] != cfg.n_rows:
+        out = _resample_rows(out, cfg.n_rows)
     return np.ascontiguousarray(out, dtype=np.float32)
+
+
+def _resample_rows(x: NDArray[np.float32], n_rows: int) -> NDArray[np.float32]:
+    """Azimuth pairs (axis 1) resampled to ``n_rows`` (linear, periodic in azimuth)."""
+    a = x.shape[1]
+    pos = (np.arange(n_rows) + 0.5) * a / n_rows - 0.5
+    j0 = np.floor(pos).astype(np.int64)
+    f = (pos - j0).astype(np.float32)[None, :, None]
+    return x[:, j0 % a] * (1.0 - f) + x[:, (j0 + 1) % a] * f
 
 
 def _ncc_map(polar: NDArray[np.float32], cfg: DaveInputConfig) -> NDArray[np.float32]:
