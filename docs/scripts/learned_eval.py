@@ -4,13 +4,16 @@ r"""Held-out accuracy and figures of the learned estimators (docs/estimators.md,
    against ``gt/radar_odometry.csv`` (RMS, frames worse than 1 m).
 2. The mask: catastrophic frames (|t_x error| > 1 m) of ``correlative`` on the same log
    without a mask (the raw matcher on the same images: channel 0 of the checkpoint's
-   mode, and the full scan) and with the learned mask, all at the checkpoint's geometry
-   and the estimator's default matcher settings.
+   mode, and the full scan) and with the learned mask, all at the checkpoint's geometry,
+   conditioning and de-skew (so that raw against masked measures the mask alone).
 3. Figures: DAVE-NN's t_x bin distribution on a feature-rich and a tunnel scan; the
    learned mask beside the input scan.
 
     PYTHONPATH=. .venv/bin/python docs/scripts/learned_eval.py --dave D.pt --mask M.pt \\
         --log data/test/tunnel_s3001 --rich-log data/test/mixed_s3002 --out docs/figures
+
+``--mask`` is optional; ``--no-figures`` only scores (DAVE-NN on both logs), e.g. to
+compare input forms.
 """
 
 from __future__ import annotations
@@ -111,32 +114,37 @@ def main() -> None:
     """Command line."""
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--dave", required=True)
-    ap.add_argument("--mask", required=True)
+    ap.add_argument("--mask", default=None, help="a mask checkpoint (default: none)")
     ap.add_argument("--log", required=True, help="held-out (test) tunnel log")
     ap.add_argument("--rich-log", required=True, help="held-out log with a feature-rich start")
     ap.add_argument("--out", default="docs/figures")
+    ap.add_argument("--no-figures", action="store_true", help="scores only")
     args = ap.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     log, rich = RadarLog(args.log), RadarLog(args.rich_log)
     dave = fusionodom.create_estimator("dave", checkpoint=args.dave)
-    masked = fusionodom.create_estimator("correlative", mask=args.mask)
-    c = masked.config
-    raw_same = fusionodom.create_estimator(
-        "correlative", mode=c.mode, cart_pixels=c.cart_pixels, cart_resolution_m=c.resolution_m
-    )
-    raw_full = fusionodom.create_estimator(
-        "correlative", mode="full-scan", cart_pixels=c.cart_pixels,
-        cart_resolution_m=c.resolution_m,
-    )
-    result = {
+    result: dict = {
         "log": str(log.path),
         "dave": summary(tx_errors(dave, log, "dave")),
-        "correlative raw (channel 0)": summary(tx_errors(raw_same, log, "raw")),
-        "correlative raw (full-scan)": summary(tx_errors(raw_full, log, "raw full")),
-        "correlative + mask": summary(tx_errors(masked, log, "masked")),
-        "figures": [str(dave_figure(dave, rich, log, out)), str(mask_figure(masked, log, out))],
+        f"dave on {rich.path.name}": summary(tx_errors(dave, rich, "dave rich")),
     }
+    figures = [] if args.no_figures else [str(dave_figure(dave, rich, log, out))]
+    if args.mask:
+        masked = fusionodom.create_estimator("correlative", mask=args.mask)
+        c = masked.config
+        same = dict(cart_pixels=c.cart_pixels, cart_resolution_m=c.resolution_m,
+                    conditioning=c.conditioning, deskew=c.deskew, matcher=c.matcher)
+        raw_same = fusionodom.create_estimator("correlative", mode=c.mode, **same)
+        raw_full = fusionodom.create_estimator("correlative", mode="full-scan", **same)
+        result.update({
+            "correlative raw (channel 0)": summary(tx_errors(raw_same, log, "raw")),
+            "correlative raw (full-scan)": summary(tx_errors(raw_full, log, "raw full")),
+            "correlative + mask": summary(tx_errors(masked, log, "masked")),
+        })
+        if not args.no_figures:
+            figures.append(str(mask_figure(masked, log, out)))
+    result["figures"] = figures
     print(json.dumps(result, indent=2))
 
 
