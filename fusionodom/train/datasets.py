@@ -37,10 +37,12 @@ import numpy as np
 import torch
 from torch.utils.data import Dataset, Sampler
 
+from fusionodom.core import RadarScan
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.correlative import CorrelativeConfig, scan_image
 from fusionodom.estimators.learned import DaveInputConfig, dave_input
 from fusionodom.estimators.motion_source import MotionSource
+from fusionodom.geometry import log as se2_log
 from fusionodom.io import RadarLog
 from fusionodom.radar.deskew import DeskewSettings
 
@@ -62,9 +64,9 @@ def mirror_target(target: np.ndarray) -> np.ndarray:
 
 
 def training_twist(
-    lg: RadarLog, k: int, settings: DeskewSettings
+    lg: RadarLog, k: int, scan: RadarScan, settings: DeskewSettings
 ) -> np.ndarray | None:
-    """The de-skew twist ``(v_x, v_y, ω)`` of scan ``k`` as inference would use it.
+    """The de-skew twist ``(v_x, v_y, ω)`` of scan ``k`` (decoded: ``scan``) as inference uses it.
 
     The correlative estimator images scan ``k`` with :class:`MotionSource`: the linear
     velocity from the scan's own Doppler fit (``velocity_source`` ``auto``/``doppler``),
@@ -78,10 +80,10 @@ def training_twist(
     motion = MotionSource(settings)
     j = min(max(k if settings.refine else k - 1, 1), len(lg) - 1)
     pose = lg.gt_relative(j)
-    t = lg.timestamps
-    if pose is not None:
-        motion.observe(pose, (int(t[j]) - int(t[j - 1])) * 1e-6, lg[j])
-    return motion.twist(lg[k])
+    dt = (int(lg.timestamps[j]) - int(lg.timestamps[j - 1])) * 1e-6
+    if pose is not None and dt > 0:
+        motion.set_prior(se2_log(pose) / dt)
+    return motion.twist(scan)
 
 
 class EpochKeys(Sampler):
@@ -260,7 +262,8 @@ class MaskPairDataset(_LogDataset):
     def _image(self, li: int, k: int) -> np.ndarray:
         def make() -> np.ndarray:
             lg = self.log(li)
-            return scan_image(lg[k], self.image, training_twist(lg, k, self.image.deskew))
+            scan = lg[k]
+            return scan_image(scan, self.image, training_twist(lg, k, scan, self.image.deskew))
 
         return self._memo((li, k), make)
 
