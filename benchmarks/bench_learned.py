@@ -92,6 +92,7 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3)
     ap.add_argument("--profiles", nargs="*", default=["cpu", "paper"],
                     help="training profiles timed (none: inference only); default cpu paper")
+    ap.add_argument("--json", default=None, help="also write the results to this file")
     ap.add_argument("--threads", type=int, nargs="+", default=[1, 2],
                     help="torch intra-op thread counts the inference is timed with; default 1 2")
     args = ap.parse_args()
@@ -115,6 +116,8 @@ def main() -> None:
             result["training"][f"{task}/{prof}"] = r
             print(json.dumps({f"training {task}/{prof}": r}), flush=True)
     print(json.dumps(result, indent=2))
+    if args.json:
+        Path(args.json).write_text(json.dumps(result, indent=2) + "\n")
 
 
 if __name__ == "__main__":

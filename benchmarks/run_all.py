@@ -7,6 +7,7 @@ Simulates (once, cached in ``bench_out/logs``) the demo's log (``mixed`` route, 
 * ``bench_stages.py``     — each stage side by side, with the reference workload;
 * ``bench_end_to_end.py`` — the default run (scans/s, accuracy, profile, variants);
 * ``bench_pose_graph.py`` — the pose-graph fuser's cost per step at 100 and 10,000;
+* ``bench_learned.py``    — mask + DAVE-NN inference and training throughput;
 
 reads the one-hour memory figure from ``benchmarks/results/soak.json`` (written by
 ``make bench-soak``, too slow for this budget), writes ``docs/performance.md``, and
@@ -357,6 +358,28 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
                  f"{v['cpu_median_ms']:.3f}",
                  f"{v['rss_mib']:.0f}" if v.get("rss_mib") else "—"))
     add("")
+    learned = res.get("learned")
+    if learned:
+        add("## Learned estimators (mask G + DAVE-NN)")
+        add("")
+        add("`python benchmarks/bench_learned.py` on the 400×2000 log: `correlative` with the "
+            "learned mask plus `dave` at the `cpu` profile on consecutive scans (each scan's "
+            "network outputs computed once, as in a pipeline); the sensor makes 4 scans/s. "
+            "Training throughput over a few optimiser steps, decoding included, validation "
+            "excluded.")
+        add("")
+        add(_row("figure", "measured", "target"))
+        add(_row("---", "---", "---"))
+        for key, v in learned.items():
+            if key.startswith("inference_cpu_profile_threads"):
+                n = key.removeprefix("inference_cpu_profile_threads")
+                add(_row(f"inference, cpu profile, {n} torch thread(s)",
+                         f"{v['scans_per_s_median']:.2f} scans/s (median of {len(v['runs'])})",
+                         "≥ 4 scans/s: " + ("yes" if v["scans_per_s_median"] >= 4 else "**no**")))
+        for key, v in learned.get("training", {}).items():
+            add(_row(f"training {key}, batch {v['batch']}",
+                     f"{v['samples_per_s']:.2f} {v['unit']}/s", "—"))
+        add("")
     add("## Profile of the end-to-end run (top functions by cumulative time)")
     add("")
     add("cProfile of one run over the first scans of the 400×3600 log, torch threads as "
@@ -420,8 +443,15 @@ def main() -> int:
     run("bench_pose_graph.py", "--steps", "1100" if args.quick else "10100",
         "--probes", "100", "1000", *([] if args.quick else ["10000"]),
         "--json", str(res_dir / "pose_graph.json"))
+    # The learned estimators (models of the profile's architecture; weights do not change
+    # the speed): inference at the cpu profile, training throughput at both profiles.
+    run("bench_learned.py", "--log", str(logs["2000"]), "--val-log", str(logs["2000"]),
+        "--scans", "12" if args.quick else "24", "--steps", "2",
+        "--json", str(res_dir / "learned.json"))
     res = {k: json.loads((res_dir / f"{k}.json").read_text())
            for k in ("startup", "stages", "e2e", "pose_graph")}
+    if (res_dir / "learned.json").exists():
+        res["learned"] = json.loads((res_dir / "learned.json").read_text())
     if SOAK.exists():
         res["soak"] = json.loads(SOAK.read_text())
     now = figures(res)

@@ -15,6 +15,7 @@ from fusionodom.benchmark import (
     Executor,
     TaskGraph,
     TaskStore,
+    benchmark_profile,
     plan_benchmark,
     run_benchmark,
 )
@@ -298,3 +299,22 @@ def test_degraded_runs_are_warned_about(reference, tmp_path):
     data = json.loads((tmp_path / "b" / "results.json").read_text())
     assert data["degraded"] and data["warnings"] == list(outcome.warnings)
     assert "degraded" in (tmp_path / "b" / "results.md").read_text()
+
+
+@pytest.mark.skipif(not HAVE_TRAIN, reason="needs fusionodom.train (torch)")
+@pytest.mark.parametrize("name", ["cpu", "paper"])
+def test_scan_matching_rows_match_the_mask_training_profile(name):
+    """raw and the mask rows differ by the mask alone: same image, de-skew and matcher."""
+    from fusionodom.estimators import CorrelativeConfig
+    from fusionodom.train import profile
+
+    mask = profile("mask", name)
+    opts = benchmark_profile(name).estimator_options["correlative"]
+    cfg = CorrelativeConfig(**{k: v for k, v in opts.items() if k not in ("deskew", "matcher")},
+                            deskew=dataclasses.replace(CorrelativeConfig().deskew,
+                                                       **opts["deskew"]),
+                            matcher=dataclasses.replace(CorrelativeConfig().matcher,
+                                                        **opts["matcher"]))
+    assert (cfg.cart_pixels, cfg.cart_resolution_m) == (mask.cart_pixels, mask.resolution_m)
+    assert cfg.deskew == mask.deskew
+    assert cfg.matcher == dataclasses.replace(mask.matcher, resolution_m=cfg.matcher.resolution_m)

@@ -133,17 +133,28 @@ class BenchmarkConfig:
         return dataclasses.asdict(self)
 
 
-def _scan_matching(pixels: int) -> dict[str, Any]:
+def _scan_matching(profile: str) -> dict[str, Any]:
     """Scan-matching options of the paper's rows: the masks' image, and no Doppler.
 
-    The correlative estimator's default de-skew takes each scan's velocity from its own
-    Doppler fit (``velocity_source="auto"``); the paper's ``raw`` and mask baselines use
-    no Doppler, so they de-skew with the matcher's own previous estimate instead.
+    The same image, de-skew and matcher as the profile's mask training
+    (``fusionodom.train.profile("mask", profile)``; ``tests/test_benchmark.py`` checks
+    they agree), so ``raw`` against a mask row measures the mask alone. The correlative
+    estimator's default de-skew takes each scan's velocity from its own Doppler fit
+    (``velocity_source="auto"``); the paper's ``raw`` and mask baselines use no Doppler,
+    so they de-skew with the matcher's own previous estimate instead.
     """
+    if profile == "paper":
+        return {
+            "cart_pixels": 255,
+            "cart_resolution_m": 0.5,
+            "deskew": {"velocity_source": "previous"},
+            "matcher": {"max_translation_m": 8.0, "n_angles": 720},
+        }
     return {
-        "cart_pixels": pixels,
+        "cart_pixels": 128,
         "cart_resolution_m": 0.5,
-        "deskew": {"velocity_source": "previous"},
+        "deskew": {"velocity_source": "previous", "refine": False},
+        "matcher": {"max_translation_m": 8.0, "n_angles": 180, "resolve_180": False},
     }
 
 
@@ -154,7 +165,7 @@ def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
     if name == "paper":
         base = BenchmarkConfig(
             profile="paper",
-            estimator_options={"correlative": _scan_matching(255)},
+            estimator_options={"correlative": _scan_matching("paper")},
         )
     else:
         base = BenchmarkConfig(
@@ -168,6 +179,6 @@ def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
                                log_seconds=40.0),
             ),
             train_minutes=3.0,
-            estimator_options={"correlative": _scan_matching(128)},
+            estimator_options={"correlative": _scan_matching("cpu")},
         )
     return dataclasses.replace(base, **changes)
