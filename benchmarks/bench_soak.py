@@ -36,6 +36,17 @@ from fusionodom.pipeline import Pipeline, PipelineConfig  # noqa: E402
 from fusionodom.sim import simulate_route  # noqa: E402
 
 
+def _commit() -> str:
+    """The checked-out commit (the soak takes an hour: the page says what it measured)."""
+    import subprocess
+
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True,
+                              text=True, check=True, cwd=Path(__file__).parent).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--scans", type=int, default=14_160)
@@ -57,6 +68,7 @@ def main() -> None:
         "shape": f"{segment[0].num_azimuths}×{segment[0].num_bins}",
         "render_s": render_s, "rss_after_render_mib": current_rss_mib(), "probes": {},
         "command": "python " + " ".join([Path(sys.argv[0]).as_posix(), *sys.argv[1:]]),
+        "commit": _commit(),
     }
     probes: dict[str, dict] = out["probes"]  # type: ignore[assignment]
     t0 = time.perf_counter()

@@ -335,6 +335,14 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
             "simulator's API and replayed with fresh copies and advancing timestamps "
             "(see the script's docstring).")
         add("")
+        add(f"Measured at commit {soak.get('commit', 'not recorded')}"
+            + ("" if "commit" in soak else
+               " (the run of 2026-12-15 04:00 UTC, committed in 39dea16, before the de-skew "
+               "defaults, the shared Doppler fit and the whole-image profiles of later "
+               "commits)")
+            + "; not rerun by `make bench` (it takes an hour): rerun `make bench-soak` "
+            "after a change to what the pipeline keeps per scan.")
+        add("")
         add(_row("after scans", "peak RSS MiB", "RSS now MiB", "elapsed s"))
         add(_row(*["---"] * 4))
         for k, v in soak["probes"].items():
