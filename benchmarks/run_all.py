@@ -432,12 +432,18 @@ def main() -> int:
     if args.page_only:
         res = {k: json.loads((res_dir / f"{k}.json").read_text())
                for k in ("startup", "stages", "e2e", "pose_graph", "run")}
+        if (res_dir / "learned.json").exists():
+            res["learned"] = json.loads((res_dir / "learned.json").read_text())
         if SOAK.exists():
             res["soak"] = json.loads(SOAK.read_text())
-        base = json.loads(BASELINE.read_text()) if BASELINE.exists() else None
         run_info = res.pop("run")
-        write_page(res, regression(figures(res), base), run_info["started"],
-                   run_info["wall_s"], tuple(run_info["load"]))
+        # The run's own check (against the baseline it started with), not a comparison
+        # with a baseline that run may have written itself.
+        reg = run_info.get("regression")
+        if reg is None:
+            base = json.loads(BASELINE.read_text()) if BASELINE.exists() else None
+            reg = regression(figures(res), base)
+        write_page(res, reg, run_info["started"], run_info["wall_s"], tuple(run_info["load"]))
         print(f"rewrote {PAGE.relative_to(ROOT)} from {res_dir.relative_to(ROOT)}")
         return 0
     logs = simulate_logs(args.quick)
@@ -468,6 +474,9 @@ def main() -> int:
     print("\n=== regression check against benchmarks/baseline.json")
     print("\n".join(reg))
     if args.update_baseline:
+        reg = [*reg, "this run wrote a new benchmarks/baseline.json (--update-baseline, after "
+               "intended changes); the lines above compare with the previous one"
+               + (f" (of {base['date']})" if base else "")]
         BASELINE.write_text(json.dumps({"date": started, "machine": res["stages"]["machine"],
                                         "figures": now}, indent=1) + "\n")
         print(f"wrote {BASELINE.relative_to(ROOT)}")
@@ -481,7 +490,7 @@ def main() -> int:
                 failed.append(cmd[0])
     wall_s, load = time.perf_counter() - t0, (load0, os.getloadavg()[0])
     (res_dir / "run.json").write_text(json.dumps({"started": started, "wall_s": wall_s,
-                                                   "load": load}))
+                                                   "load": load, "regression": reg}))
     write_page(res, reg, started, wall_s, load)
     print(f"\nwrote {PAGE.relative_to(ROOT)} ({(time.perf_counter() - t0) / 60:.1f} min)")
     if failed:
