@@ -304,17 +304,14 @@ def test_degraded_runs_are_warned_about(reference, tmp_path):
 @pytest.mark.skipif(not HAVE_TRAIN, reason="needs fusionodom.train (torch)")
 @pytest.mark.parametrize("name", ["cpu", "paper"])
 def test_scan_matching_rows_match_the_mask_training_profile(name):
-    """raw and the mask rows differ by the mask alone: same image, de-skew and matcher."""
+    """raw and the mask rows differ by the mask alone: the masks' image and de-skew."""
     from fusionodom.estimators import CorrelativeConfig
     from fusionodom.train import profile
 
     mask = profile("mask", name)
     opts = benchmark_profile(name).estimator_options["correlative"]
-    cfg = CorrelativeConfig(**{k: v for k, v in opts.items() if k not in ("deskew", "matcher")},
+    cfg = CorrelativeConfig(**{k: v for k, v in opts.items() if k != "deskew"},
                             deskew=dataclasses.replace(CorrelativeConfig().deskew,
-                                                       **opts["deskew"]),
-                            matcher=dataclasses.replace(CorrelativeConfig().matcher,
-                                                        **opts["matcher"]))
+                                                       **opts["deskew"]))
     assert (cfg.cart_pixels, cfg.cart_resolution_m) == (mask.cart_pixels, mask.resolution_m)
     assert cfg.deskew == mask.deskew
-    assert cfg.matcher == dataclasses.replace(mask.matcher, resolution_m=cfg.matcher.resolution_m)

@@ -136,25 +136,26 @@ class BenchmarkConfig:
 def _scan_matching(profile: str) -> dict[str, Any]:
     """Scan-matching options of the paper's rows: the masks' image, and no Doppler.
 
-    The same image, de-skew and matcher as the profile's mask training
+    The same image and de-skew as the profile's mask training
     (``fusionodom.train.profile("mask", profile)``; ``tests/test_benchmark.py`` checks
-    they agree), so ``raw`` against a mask row measures the mask alone. The correlative
-    estimator's default de-skew takes each scan's velocity from its own Doppler fit
-    (``velocity_source="auto"``); the paper's ``raw`` and mask baselines use no Doppler,
-    so they de-skew with the matcher's own previous estimate instead.
+    they agree), so ``raw`` against a mask row measures the mask alone. Every row
+    matches with the estimator's default matcher: the ``cpu`` mask training's coarser
+    matcher (180 angles, no 180° disambiguation, chosen for training speed) made the raw
+    matcher fail on most campus frames when used at inference too (79 % in a first
+    full run). The correlative estimator's default de-skew takes each scan's velocity
+    from its own Doppler fit (``velocity_source="auto"``); the paper's ``raw`` and mask
+    baselines use no Doppler, so they de-skew with the matcher's own previous estimate.
     """
     if profile == "paper":
         return {
             "cart_pixels": 255,
             "cart_resolution_m": 0.5,
             "deskew": {"velocity_source": "previous"},
-            "matcher": {"max_translation_m": 8.0, "n_angles": 720},
         }
     return {
         "cart_pixels": 128,
         "cart_resolution_m": 0.5,
         "deskew": {"velocity_source": "previous", "refine": False},
-        "matcher": {"max_translation_m": 8.0, "n_angles": 180, "resolve_180": False},
     }
 
 
