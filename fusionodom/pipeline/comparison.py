@@ -135,8 +135,9 @@ def compare(
 
 def format_table(results: list[MethodResult]) -> str:
     """A fixed-width table like the paper's Table II (one row per method)."""
+    w = max([30, *(len(r.name) for r in results)])
     head = (
-        f"{'method':30s} {'trans. err %':>12s} {'rot. err deg/km':>16s} "
+        f"{'method':{w}s} {'trans. err %':>12s} {'rot. err deg/km':>16s} "
         f"{'catastrophic':>12s} {'frames':>7s}"
     )
     lines = [head, "-" * len(head)]
@@ -151,7 +152,7 @@ def format_table(results: list[MethodResult]) -> str:
     for r in results:
         m = r.metrics or {}
         lines.append(
-            f"{r.name:30s} {num(m.get('translation_error_pct'), '.2f'):>12s} "
+            f"{r.name:{w}s} {num(m.get('translation_error_pct'), '.2f'):>12s} "
             f"{num(m.get('rotation_error_deg_per_km'), '.2f'):>16s} "
             f"{num(m.get('catastrophic_frames'), 'd'):>12s} {num(m.get('frames'), 'd'):>7s}"
         )
