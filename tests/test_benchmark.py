@@ -314,4 +314,7 @@ def test_scan_matching_rows_match_the_mask_training_profile(name):
                             deskew=dataclasses.replace(CorrelativeConfig().deskew,
                                                        **opts["deskew"]))
     assert (cfg.cart_pixels, cfg.cart_resolution_m) == (mask.cart_pixels, mask.resolution_m)
-    assert cfg.deskew == mask.deskew
+    assert cfg.deskew.velocity_source == mask.deskew.velocity_source == "previous"
+    # The rows keep the refine pass: without it the previous-estimate de-skew diverges
+    # (benchmark/config.py); the cpu mask profile trains without it.
+    assert cfg.deskew.refine
