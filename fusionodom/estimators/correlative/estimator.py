@@ -423,6 +423,14 @@ class CorrelativeEstimator:
             mask, image = mask_from_checkpoint(mask)
             overrides = _adopt_mask_geometry(config, overrides, image, self.mask_source)
         self.config = resolve_config(CorrelativeConfig, config, overrides, "correlative estimator")
+        dk = self.config.deskew
+        if dk.active and dk.velocity_source == "previous" and not dk.refine:
+            # Measured (docs/results.md, benchmark section): a failed frame's motion then
+            # distorts the next image, which fails too (75.9 % against 2.28 % with refine).
+            log.warning(
+                "WARNING: correlative de-skew with velocity_source='previous' and "
+                "refine=False can diverge after one failed frame; set deskew.refine=True"
+            )
         if mask is not None and not callable(mask):
             raise ConfigError(
                 "mask must be a checkpoint path, or a callable or nn.Module mapping an image "
