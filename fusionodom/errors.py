@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from collections.abc import Iterable
 
 __all__ = [
     "FusionOdomError",
@@ -22,6 +23,7 @@ __all__ = [
     "SimulationError",
     "ScanOrderError",
     "EstimateError",
+    "check_choice",
     "check_positive",
 ]
 
@@ -101,3 +103,30 @@ def check_positive(what: str, value: object, *, integer: bool = False) -> None:
     if not (ok and math.isfinite(value) and value > 0):  # type: ignore[arg-type]
         kind = "a positive integer" if integer else "a positive finite number"
         raise ConfigError(f"{what} must be {kind}, got {value!r}")
+
+
+def check_choice(what: str, value: object, choices: Iterable[object]) -> None:
+    """Raise :class:`ConfigError` unless ``value`` is one of ``choices``.
+
+    The one check behind the many options that take a name from a fixed list (a
+    fuser's ``profile``, a sensor's ``chirp``, a training ``task``, …), so that every
+    such refusal reads the same and lists what is allowed.
+
+    Args:
+        what: the option as the message names it, e.g. ``"softmax fuser option
+            resample"``.
+        value: the value to check; anything that is not equal to a choice (an
+            unhashable value or an array included) is refused.
+        choices: the allowed values, in the order the message lists them.
+
+    Raises:
+        ConfigError: ``"<what> must be one of: a, b, c (got 'x')"``.
+    """
+    allowed = tuple(choices)
+    try:
+        ok = value in allowed
+    except (TypeError, ValueError):  # e.g. an array compared with a string: no truth value
+        ok = False
+    if not ok:
+        listed = ", ".join(str(c) for c in allowed) or "(none)"
+        raise ConfigError(f"{what} must be one of: {listed} (got {value!r})")

@@ -278,7 +278,7 @@ def test_a_failing_ray_task_raises_its_own_error(ray_session, tmp_path):
     from fusionodom.errors import ConfigError
 
     calls = simulate_calls([("autobahn", 1, 1.0, tmp_path / "x")], TINY_SENSOR, force=False)
-    with pytest.raises(ConfigError, match="unknown route 'autobahn'"):
+    with pytest.raises(ConfigError, match=r"route .* \(got 'autobahn'\)"):
         Executor(workers=2, progress=False).map(calls)
 
 

@@ -49,7 +49,7 @@ def test_boreas_bin_size_follows_the_log_date(tmp_path):
     after = int(1_640_995_200e6)  # 2022-01-01
     assert resolve_radar_config(tmp_path, first_timestamp_us=before).config.bin_size_m == 0.0596
     assert resolve_radar_config(tmp_path, first_timestamp_us=after).config.bin_size_m == 0.04381
-    with pytest.raises(ConfigError, match="unknown dataset 'kitti'"):
+    with pytest.raises(ConfigError, match=r"dataset must be one of: .*boreas.* \(got 'kitti'\)"):
         resolve_radar_config(tmp_path, dataset="kitti")
 
 

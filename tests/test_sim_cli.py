@@ -54,7 +54,7 @@ def test_bad_arguments_give_clear_errors(tmp_path, capsys):
     out = str(tmp_path / "x")
     assert main(["simulate", "--route", "autobahn", "--duration", "2", "--out", out, *SMALL]) == 2
     err = capsys.readouterr().err
-    assert "unknown route 'autobahn'" in err and "wall, tunnel, campus, mixed" in err
+    assert "route (--route) must be one of: wall, tunnel, campus, mixed (got 'autobahn')" in err
     assert main(["simulate", "--route", "wall", "--duration", "-2", "--out", out, *SMALL]) == 2
     assert "duration must be positive" in capsys.readouterr().err
     assert (

@@ -30,7 +30,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.sim.sensor import SensorConfig
 from fusionodom.sim.splits import SplitRecipe, SplitSpec
 
@@ -87,8 +87,7 @@ class BenchmarkConfig:
     step: int = 1
 
     def __post_init__(self) -> None:
-        if self.profile not in PROFILES:
-            raise ConfigError(f"profile must be one of {PROFILES}, got {self.profile!r}")
+        check_choice("profile (--profile)", self.profile, PROFILES)
         if not (isinstance(self.seeds, int) and self.seeds >= 1):
             raise ConfigError(f"seeds (--seeds) must be a positive integer, got {self.seeds!r}")
         for name in ("train_logs", "val_logs", "test_logs"):
@@ -166,8 +165,7 @@ def _scan_matching(profile: str) -> dict[str, Any]:
 
 def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
     """The defaults of profile ``name`` with ``changes`` applied (keyword fields)."""
-    if name not in PROFILES:
-        raise ConfigError(f"profile must be one of {PROFILES}, got {name!r}")
+    check_choice("profile (--profile)", name, PROFILES)
     if name == "paper":
         base = BenchmarkConfig(
             profile="paper",

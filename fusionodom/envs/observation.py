@@ -26,7 +26,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError, LogFormatError
+from fusionodom.errors import ConfigError, LogFormatError, check_choice
 from fusionodom.radar import (
     CartesianGeometry,
     doppler_channels,
@@ -76,8 +76,7 @@ class ObservationConfig:
             raise ConfigError(f"observation: unknown form(s) {bad}; choose from {FORMS}")
         if len(set(forms)) != len(forms):
             raise ConfigError(f"observation: forms repeat: {list(forms)}")
-        if self.dtype not in DTYPES:
-            raise ConfigError(f"observation dtype must be one of {DTYPES}, got {self.dtype!r}")
+        check_choice("observation dtype", self.dtype, DTYPES)
         if not (isinstance(self.cartesian_size, int) and self.cartesian_size >= 2):
             raise ConfigError(
                 f"cartesian_size must be an integer >= 2, got {self.cartesian_size!r}"

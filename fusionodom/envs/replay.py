@@ -36,7 +36,7 @@ from fusionodom.envs.frame import render_frame
 from fusionodom.envs.observation import ObservationConfig, ScanShape, observation_space, observe
 from fusionodom.envs.reward import RewardConfig, pose_error, reward_of
 from fusionodom.envs.track import EpisodeTrack
-from fusionodom.errors import ConfigError, LogFormatError
+from fusionodom.errors import ConfigError, LogFormatError, check_choice
 from fusionodom.geometry import compose
 from fusionodom.io import RadarLog
 from fusionodom.radar import CartesianGeometry, polar_to_cartesian
@@ -123,11 +123,7 @@ class RadarReplayEnv(gymnasium.Env):
         self._scale = action_scale(max_translation_m, max_rotation_rad)
         self.random_start = bool(random_start)
         self.scan_in_info = bool(scan_in_info)
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ConfigError(
-                f"render_mode must be None or one of {self.metadata['render_modes']}, "
-                f"got {render_mode!r}"
-            )
+        check_choice("render_mode", render_mode, (None, *self.metadata["render_modes"]))
         self.render_mode = render_mode
         if not (isinstance(render_size, int) and render_size >= 16):
             raise ConfigError(f"render_size must be an integer >= 16, got {render_size!r}")

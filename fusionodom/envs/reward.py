@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.geometry import wrap_angle
 
 __all__ = ["RewardConfig", "NORMS", "pose_error", "reward_of"]
@@ -47,8 +47,7 @@ class RewardConfig:
             v = getattr(self, name)
             if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
                 raise ConfigError(f"reward {name} must be a finite number >= 0, got {v!r}")
-        if self.norm not in NORMS:
-            raise ConfigError(f"reward norm must be one of {NORMS}, got {self.norm!r}")
+        check_choice("reward norm", self.norm, NORMS)
 
 
 def pose_error(pose: ArrayLike, ground_truth: ArrayLike) -> NDArray[np.float64]:

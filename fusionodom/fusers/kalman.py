@@ -48,7 +48,7 @@ from scipy.stats import chi2
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_THRESHOLD, UNOBSERVED_VARIANCE
 from fusionodom.core.order import check_dt
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.fusers.configured import (
     ConfiguredFuser,
     accel_noise_option,
@@ -106,11 +106,11 @@ class KalmanConfig:
             raise ConfigError(
                 f"kalman fuser option gate_probability must be in (0, 1) or None, got {p!r}"
             )
-        if self.measurement_jacobian not in MEASUREMENT_JACOBIANS:
-            raise ConfigError(
-                f"kalman fuser option measurement_jacobian must be one of "
-                f"{MEASUREMENT_JACOBIANS}, got {self.measurement_jacobian!r}"
-            )
+        check_choice(
+            "kalman fuser option measurement_jacobian",
+            self.measurement_jacobian,
+            MEASUREMENT_JACOBIANS,
+        )
         if (
             isinstance(self.max_rejected_steps, bool)
             or not isinstance(self.max_rejected_steps, int)

@@ -48,7 +48,7 @@ from numpy.typing import NDArray
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.order import check_dt
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.fusers.configured import (
     ConfiguredFuser,
     accel_noise_option,
@@ -116,11 +116,7 @@ class PoseGraphConfig:
                 raise ConfigError(
                     f"pose-graph fuser option {name} must be an integer >= {lo}, got {v!r}"
                 )
-        if self.robust_kernel not in ROBUST_KERNELS:
-            raise ConfigError(
-                f"pose-graph fuser option robust_kernel must be one of {list(ROBUST_KERNELS)}, "
-                f"got {self.robust_kernel!r}"
-            )
+        check_choice("pose-graph fuser option robust_kernel", self.robust_kernel, ROBUST_KERNELS)
         if self.robust_k is not None and not (np.isfinite(self.robust_k) and self.robust_k > 0):
             raise ConfigError(
                 f"pose-graph fuser option robust_k must be positive or None, got {self.robust_k!r}"

@@ -72,7 +72,7 @@ from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, i
 from fusionodom.core import softmax as softmax_fn
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import resize_linear
-from fusionodom.errors import ConfigError, check_positive
+from fusionodom.errors import ConfigError, check_choice, check_positive
 from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
@@ -139,21 +139,9 @@ class SoftmaxConfig:
     profile: str = "whole"
 
     def __post_init__(self) -> None:
-        if self.profile not in PROFILE_SOURCES:
-            raise ConfigError(
-                f"softmax fuser option profile must be one of {PROFILE_SOURCES}, "
-                f"got {self.profile!r}"
-            )
-        if self.resample not in RESAMPLE_MODES:
-            raise ConfigError(
-                f"softmax fuser option resample must be one of {RESAMPLE_MODES}, "
-                f"got {self.resample!r}"
-            )
-        if self.velocity_input not in VELOCITY_INPUTS:
-            raise ConfigError(
-                f"softmax fuser option velocity_input must be one of {VELOCITY_INPUTS}, "
-                f"got {self.velocity_input!r}"
-            )
+        check_choice("softmax fuser option profile", self.profile, PROFILE_SOURCES)
+        check_choice("softmax fuser option resample", self.resample, RESAMPLE_MODES)
+        check_choice("softmax fuser option velocity_input", self.velocity_input, VELOCITY_INPUTS)
         for name in ("tau_s", "tau_d", "tau_w"):
             check_positive(f"softmax fuser option {name}", getattr(self, name))
         if self.scan_matcher == self.velocity:

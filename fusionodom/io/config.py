@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 
 __all__ = ["RadarConfig", "CHIRP_CONVENTIONS", "CONFIG_FILENAME"]
 
@@ -59,10 +59,7 @@ class RadarConfig:
             )
         if not (_is_number(self.range_offset_m) and math.isfinite(self.range_offset_m)):
             raise ConfigError(f"range_offset_m must be a number, got {self.range_offset_m!r}")
-        if not isinstance(self.chirp, str) or self.chirp not in CHIRP_CONVENTIONS:
-            raise ConfigError(
-                f"chirp must be one of {', '.join(CHIRP_CONVENTIONS)}; got {self.chirp!r}"
-            )
+        check_choice("chirp", self.chirp, CHIRP_CONVENTIONS)
 
     @classmethod
     def load(cls, log_dir: str | Path) -> RadarConfig:

@@ -22,7 +22,7 @@ from pathlib import Path
 from types import MappingProxyType
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError, LogFormatError
+from fusionodom.errors import ConfigError, LogFormatError, check_choice
 from fusionodom.io.config import CONFIG_FILENAME, RadarConfig
 
 __all__ = ["DatasetPreset", "PRESETS", "ResolvedConfig", "resolve_radar_config", "preset_names"]
@@ -164,9 +164,8 @@ def preset_names() -> tuple[str, ...]:
 
 
 def _preset(name: object, where: str) -> DatasetPreset:
-    if not isinstance(name, str) or name not in PRESETS:
-        raise ConfigError(f"{where}: unknown dataset {name!r}; choose one of {', '.join(PRESETS)}")
-    return PRESETS[name]
+    check_choice(f"{where}: dataset", name, PRESETS)
+    return PRESETS[name]  # type: ignore[index]  # checked: one of its keys
 
 
 @dataclass(frozen=True)

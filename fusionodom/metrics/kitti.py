@@ -32,7 +32,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.geometry import between
 
 __all__ = [
@@ -162,8 +162,7 @@ def segment_errors(
         raise ConfigError(f"segment lengths must be positive metres, got {list(lengths_m)}")
     if isinstance(step, bool) or not isinstance(step, (int, np.integer)) or step < 1:
         raise ConfigError(f"segment step must be a positive integer number of frames, got {step!r}")
-    if normalisation not in NORMALISATIONS:
-        raise ConfigError(f"normalisation must be one of {NORMALISATIONS}, got {normalisation!r}")
+    check_choice("normalisation", normalisation, NORMALISATIONS)
 
     n = gt.shape[0]
     dist = path_distances(gt) if n else np.zeros(0)

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.geometry import integrate, relative_poses
 from fusionodom.metrics.frame_errors import (
     CATASTROPHIC_TX_M,
@@ -73,10 +73,7 @@ class MetricsConfig:
             raise ConfigError(
                 f"step must be a positive integer number of frames, got {self.step!r}"
             )
-        if self.normalisation not in NORMALISATIONS:
-            raise ConfigError(
-                f"normalisation must be one of {NORMALISATIONS}, got {self.normalisation!r}"
-            )
+        check_choice("normalisation", self.normalisation, NORMALISATIONS)
         if not self.catastrophic_tx_m > 0:
             raise ConfigError(
                 f"catastrophic_tx_m must be positive metres, got {self.catastrophic_tx_m!r}"

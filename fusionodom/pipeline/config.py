@@ -9,7 +9,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.io.datasets import preset_names
 
 __all__ = ["PipelineConfig", "PRIORS", "with_checkpoints", "with_options"]
@@ -50,12 +50,9 @@ class PipelineConfig:
             raise ConfigError("a pipeline needs at least one estimator (--estimators)")
         if len(set(ests)) != len(ests):
             raise ConfigError(f"estimator names repeat: {list(ests)}")
-        if self.prior not in PRIORS:
-            raise ConfigError(f"prior must be one of {PRIORS}, got {self.prior!r}")
-        if self.dataset is not None and self.dataset not in preset_names():
-            raise ConfigError(
-                f"dataset must be one of {', '.join(preset_names())}, got {self.dataset!r}"
-            )
+        check_choice("prior", self.prior, PRIORS)
+        if self.dataset is not None:
+            check_choice("dataset", self.dataset, preset_names())
         unknown = set(self.estimator_options) - set(ests)
         if unknown:
             raise ConfigError(

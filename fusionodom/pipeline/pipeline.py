@@ -23,7 +23,7 @@ from tqdm.auto import tqdm
 
 from fusionodom.core import Estimate, RadarScan
 from fusionodom.core.order import check_scan_order
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.base import Estimator
 from fusionodom.fusers.base import Fuser
 from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD
@@ -109,8 +109,7 @@ class Pipeline:
     ) -> None:
         if not estimators:
             raise ConfigError("a pipeline needs at least one estimator")
-        if prior not in PRIORS:
-            raise ConfigError(f"prior must be one of {PRIORS}, got {prior!r}")
+        check_choice("prior", prior, PRIORS)
         self.estimators = dict(estimators)
         # A fuser reading an estimator the pipeline does not run would silently coast on
         # its prior for the whole log: refuse it here instead.

@@ -29,7 +29,7 @@ import torch.nn.functional as nnf
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.radar.zigzag import denoise_profiles
 
 __all__ = [
@@ -76,11 +76,7 @@ class ConditioningSettings:
     def __post_init__(self) -> None:
         if not (np.isfinite(self.min_range_m) and self.min_range_m >= 0):
             raise ConfigError(f"conditioning min_range_m must be >= 0 m, got {self.min_range_m}")
-        if self.speckle not in SPECKLE_FILTERS:
-            raise ConfigError(
-                f"conditioning speckle must be one of {', '.join(SPECKLE_FILTERS)}; "
-                f"got {self.speckle!r}"
-            )
+        check_choice("conditioning speckle", self.speckle, SPECKLE_FILTERS)
         if not (self.cen_sigma_bins > 0 and self.cen_z_q >= 0):
             raise ConfigError("conditioning cen_sigma_bins must be > 0 and cen_z_q >= 0")
         if not (

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 from torch import Tensor
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.radar.cartesian import CartesianGeometry
 
 __all__ = [
@@ -97,11 +97,7 @@ class DeskewSettings:
     iterations: int = 3
 
     def __post_init__(self) -> None:
-        if self.velocity_source not in VELOCITY_SOURCES:
-            raise ConfigError(
-                f"deskew velocity_source must be one of {', '.join(VELOCITY_SOURCES)}; "
-                f"got {self.velocity_source!r}"
-            )
+        check_choice("deskew velocity_source", self.velocity_source, VELOCITY_SOURCES)
         w = self.refine_min_yaw_rate_deg_s
         if not (np.isfinite(w) and w >= 0):
             raise ConfigError(

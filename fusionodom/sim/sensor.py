@@ -41,7 +41,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError, check_positive
+from fusionodom.errors import ConfigError, check_choice, check_positive
 from fusionodom.sim.artefacts import ArtefactSettings
 
 __all__ = ["SensorConfig", "SensorModel", "SPEED_OF_LIGHT_M_S", "PARITIES", "BYTE10_MODES"]
@@ -155,12 +155,8 @@ class SensorConfig:
                 f"num_azimuths ({self.num_azimuths}) cannot exceed "
                 f"encoder_size ({self.encoder_size})"
             )
-        if self.chirp not in PARITIES:
-            raise ConfigError(f"chirp must be one of {', '.join(PARITIES)}; got {self.chirp!r}")
-        if self.byte10 not in BYTE10_MODES:
-            raise ConfigError(
-                f"byte10 must be one of {', '.join(BYTE10_MODES)}; got {self.byte10!r}"
-            )
+        check_choice("sensor option chirp", self.chirp, PARITIES)
+        check_choice("sensor option byte10", self.byte10, BYTE10_MODES)
         if not (
             isinstance(self.doppler_beta_s, (int, float))
             and np.isfinite(self.doppler_beta_s)

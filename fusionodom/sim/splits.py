@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from fusionodom.errors import ConfigError, FusionOdomError
+from fusionodom.errors import ConfigError, FusionOdomError, check_choice
 from fusionodom.io import RadarLog
 from fusionodom.sim.routes import check_route_name
 from fusionodom.sim.sensor import SensorConfig
@@ -53,8 +53,7 @@ class SplitSpec:
     log_seconds: float = 75.0
 
     def __post_init__(self) -> None:
-        if self.name not in _OFFSETS:
-            raise ConfigError(f"split name must be one of {', '.join(_OFFSETS)}, got {self.name!r}")
+        check_choice("split name", self.name, _OFFSETS)
         if not self.routes:
             raise ConfigError(f"split {self.name}: needs at least one route")
         for r in self.routes:

@@ -32,7 +32,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.correlative import CORRELATIVE_MODES, MatcherSettings
 from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
 from fusionodom.estimators.learned.checkpoint import as_plain
@@ -158,8 +158,7 @@ class MaskTrainConfig:
                 object.__setattr__(self, name, cls(**value))
             elif not isinstance(value, cls):
                 raise ConfigError(f"mask training {name} must be a {cls.__name__}")
-        if self.mode not in CORRELATIVE_MODES:
-            raise ConfigError(f"mask input must be one of {CORRELATIVE_MODES}, got {self.mode!r}")
+        check_choice("mask input (--input)", self.mode, CORRELATIVE_MODES)
         chans = 2 if self.mode == "2-channel-doppler" else 1
         if self.net.in_chans != chans:
             object.__setattr__(self, "net", dataclasses.replace(self.net, in_chans=chans))
@@ -192,10 +191,8 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
     batch of 8 pairs is 16 images) at 128 px, 0.5 m/px, 180 rotation bins and no 180°
     test (at 4 Hz no vehicle turns by more than 90° between scans).
     """
-    if task not in TASKS:
-        raise ConfigError(f"task must be one of {TASKS}, got {task!r}")
-    if name not in PROFILES:
-        raise ConfigError(f"profile must be one of {PROFILES}, got {name!r}")
+    check_choice("task", task, TASKS)
+    check_choice("profile (--profile)", name, PROFILES)
     if task == "dave":
         if name == "paper":
             return DaveTrainConfig(

@@ -47,7 +47,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError, check_positive
+from fusionodom.errors import ConfigError, check_choice, check_positive
 from fusionodom.estimators.correlative.covariance import translation_covariance
 from fusionodom.estimators.correlative.masked import MaskedMatcher, apply_mask
 from fusionodom.estimators.correlative.matcher import (
@@ -157,10 +157,7 @@ class CorrelativeConfig:
                 raise ConfigError(
                     f"correlative option {name} must be a {cls.__name__} or a mapping of its fields"
                 )
-        if self.mode not in CORRELATIVE_MODES:
-            raise ConfigError(
-                f"correlative mode must be one of {', '.join(CORRELATIVE_MODES)}; got {self.mode!r}"
-            )
+        check_choice("correlative mode", self.mode, CORRELATIVE_MODES)
         if not (isinstance(self.cart_pixels, int) and self.cart_pixels >= 16):
             raise ConfigError(f"cart_pixels must be an integer >= 16, got {self.cart_pixels!r}")
         if not self.max_range_m > 0:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from torch import nn
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 
 __all__ = ["NORMS", "pooled_backbone", "feature_backbone", "batchnorm_to_groupnorm"]
 
@@ -47,8 +47,7 @@ def batchnorm_to_groupnorm(module: nn.Module) -> nn.Module:
 
 
 def _create(name: str, norm: str, **kwargs: object) -> nn.Module:
-    if norm not in NORMS:
-        raise ConfigError(f"norm must be one of {NORMS}, got {norm!r}")
+    check_choice("norm", norm, NORMS)
     import timm  # here, not at module level: importing fusionodom must not pay for timm
 
     try:

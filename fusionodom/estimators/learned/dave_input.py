@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError, EstimatorError, check_positive
+from fusionodom.errors import ConfigError, EstimatorError, check_choice, check_positive
 from fusionodom.radar.cartesian import CartesianGeometry
 from fusionodom.radar.doppler_split import doppler_channels, doppler_channels_cartesian
 
@@ -66,8 +66,7 @@ class DaveInputConfig:
     highpass_m: float = 1.5
 
     def __post_init__(self) -> None:
-        if self.kind not in DAVE_INPUTS:
-            raise ConfigError(f"DAVE input kind must be one of {DAVE_INPUTS}, got {self.kind!r}")
+        check_choice("DAVE input kind", self.kind, DAVE_INPUTS)
         if not (isinstance(self.cart_pixels, int) and self.cart_pixels >= 16):
             raise ConfigError(f"cart_pixels must be an integer >= 16, got {self.cart_pixels!r}")
         if not 0 <= self.min_range_m < self.max_range_m:

@@ -16,7 +16,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.learned.backbone import NORMS, pooled_backbone
 from fusionodom.estimators.learned.checkpoint import load_checkpoint, load_weights
 from fusionodom.estimators.learned.dave_input import DaveInputConfig
@@ -62,8 +62,7 @@ class DaveNetConfig:
             raise ConfigError(f"hidden must be positive layer sizes, got {self.hidden}")
         if not (isinstance(self.bins, int) and self.bins >= 2):
             raise ConfigError(f"bins must be an integer >= 2, got {self.bins!r}")
-        if self.norm not in NORMS:
-            raise ConfigError(f"norm must be one of {NORMS}, got {self.norm!r}")
+        check_choice("DAVE-NN norm", self.norm, NORMS)
 
     def supports(self) -> Tensor:
         """``(3, bins)`` bin centres of t_x (m), t_y (m), θ (rad)."""

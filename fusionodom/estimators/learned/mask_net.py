@@ -18,7 +18,7 @@ import torch
 import torch.nn.functional as nnf
 from torch import Tensor, nn
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.learned.backbone import NORMS, batchnorm_to_groupnorm, feature_backbone
 from fusionodom.estimators.learned.checkpoint import load_checkpoint, load_weights
 
@@ -52,8 +52,7 @@ class MaskNetConfig:
         object.__setattr__(self, "atrous_rates", tuple(int(r) for r in self.atrous_rates))
         if self.in_chans not in (1, 2):
             raise ConfigError(f"in_chans must be 1 or 2, got {self.in_chans!r}")
-        if self.norm not in NORMS:
-            raise ConfigError(f"norm must be one of {NORMS}, got {self.norm!r}")
+        check_choice("mask net norm", self.norm, NORMS)
         if not (isinstance(self.aspp_channels, int) and self.aspp_channels >= 4):
             raise ConfigError(f"aspp_channels must be an integer >= 4, got {self.aspp_channels!r}")
         if len(self.atrous_rates) != 3 or min(self.atrous_rates) < 1:

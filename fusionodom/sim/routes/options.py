@@ -6,7 +6,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fusionodom.errors import ConfigError, SimulationError
+from fusionodom.errors import ConfigError, SimulationError, check_choice
 from fusionodom.sim.scenery import CAR_LENGTH_M
 
 __all__ = ["ROUTE_DESCRIPTIONS", "RouteOptions", "check_route_name", "check_seed", "route_names"]
@@ -51,10 +51,7 @@ def route_names() -> tuple[str, ...]:
 
 def check_route_name(name: str) -> str:
     """Return ``name`` if it is a route, else raise :class:`ConfigError` listing them."""
-    if name not in ROUTE_DESCRIPTIONS:
-        raise ConfigError(
-            f"unknown route {name!r}; choose one of {', '.join(route_names())} (--route)"
-        )
+    check_choice("route (--route)", name, route_names())
     return name
 
 
