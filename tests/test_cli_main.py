@@ -15,10 +15,26 @@ def _help_lines(parser: argparse.ArgumentParser) -> dict[str, str]:
     return {c.dest: c.help for c in action._choices_actions}
 
 
-def test_table_help_matches_each_modules_own_help():
-    full = _help_lines(build_parser())
-    assert full == {e.name: e.help for e in SUBCOMMANDS if e.name in full}
-    assert set(full) >= {"info", "run", "simulate"}
+def _funcs(parser: argparse.ArgumentParser) -> list[object]:
+    """``func`` of ``parser``, else of each of its own subcommands (``train dave``)."""
+    if parser.get_default("func") is not None or not any(
+        isinstance(a, argparse._SubParsersAction) for a in parser._actions
+    ):
+        return [parser.get_default("func")]
+    return [c.get_default("func") for c in _choices(parser).values()]
+
+
+def test_each_module_fills_the_parser_the_table_makes():
+    parsers = _choices(build_parser())
+    assert set(parsers) >= {"info", "run", "simulate", "demo", "export"}
+    assert _help_lines(build_parser()) == {e.name: e.help for e in SUBCOMMANDS if e.name in parsers}
+    for e in SUBCOMMANDS:
+        if e.name in parsers:
+            p = parsers[e.name]
+            assert p.prog == f"fusionodom {e.name}"
+            # The module's own description replaces the table's one-line default.
+            assert len(p.description) > len(e.help), e.name
+            assert all(callable(f) for f in _funcs(p)), e.name
 
 
 def test_one_command_parser_is_full_and_the_rest_are_listed():

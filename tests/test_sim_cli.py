@@ -68,12 +68,13 @@ def test_bad_arguments_give_clear_errors(tmp_path, capsys):
 def _parser():
     import argparse
 
-    from fusionodom.cli import simulate, splits
+    from fusionodom.cli.main import SUBCOMMANDS, add_subcommand
 
     p = argparse.ArgumentParser()
     sub = p.add_subparsers()
-    simulate.register(sub)
-    splits.register(sub)
+    for entry in SUBCOMMANDS:
+        if entry.name in ("simulate", "make-splits"):
+            add_subcommand(sub, entry)
     return p, sub
 
 

@@ -18,22 +18,18 @@ from fusionodom.cli.options import (
 )
 from fusionodom.cli.simulate import add_sensor_arguments, sensor_from_args
 
-__all__ = ["register"]
+__all__ = ["add_arguments"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``benchmark`` subcommand."""
-    p = sub.add_parser(
-        "benchmark",
-        help="the paper's Table II over seeds: splits, training, evaluation, table, figures",
-        description=(
-            "Make train/val/test splits per seed (or take --logs-*), train the four masks "
-            "and DAVE-NN per seed, score every row on the test logs, and write "
-            "OUT/results.md, OUT/results.json and OUT/figures/ with mean ± std over "
-            "seeds. Every task (a log, a training, a scored log) is stored under "
-            "OUT/tasks/ keyed by a hash of its full configuration: --resume reuses "
-            "finished tasks and never mixes two configurations."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``benchmark`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Make train/val/test splits per seed (or take --logs-*), train the four masks "
+        "and DAVE-NN per seed, score every row on the test logs, and write "
+        "OUT/results.md, OUT/results.json and OUT/figures/ with mean ± std over "
+        "seeds. Every task (a log, a training, a scored log) is stored under "
+        "OUT/tasks/ keyed by a hash of its full configuration: --resume reuses "
+        "finished tasks and never mixes two configurations."
     )
     p.add_argument("--out", required=True, metavar="DIR", help="output directory")
     p.add_argument("--profile", choices=PROFILES, default="cpu",

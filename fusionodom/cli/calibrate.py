@@ -31,22 +31,17 @@ from fusionodom.estimators.doppler import (
 from fusionodom.geometry import log as se2_log
 from fusionodom.io import RadarLog
 
-__all__ = ["register", "true_forward_speeds"]
+__all__ = ["add_arguments", "true_forward_speeds"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``calibrate`` subcommand."""
-    p = sub.add_parser(
-        "calibrate",
-        help="fit the Doppler constant beta (and a linear velocity correction) from a log "
-        "with ground truth",
-        description=(
-            "Compare each scan's Doppler forward velocity with the ground truth and fit the "
-            "sensor's Doppler constant beta (slope of estimated against true speed times "
-            "the configured beta) and Lisus et al.'s linear correction v <- a v + b. Prints "
-            "both with standard errors and writes a radar_config.json with the fitted beta "
-            "(the log's other settings kept)."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``calibrate`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Compare each scan's Doppler forward velocity with the ground truth and fit the "
+        "sensor's Doppler constant beta (slope of estimated against true speed times "
+        "the configured beta) and Lisus et al.'s linear correction v <- a v + b. Prints "
+        "both with standard errors and writes a radar_config.json with the fitted beta "
+        "(the log's other settings kept)."
     )
     p.add_argument("log_dir", metavar="LOG_DIR", help="radar log with ground truth")
     p.add_argument(

@@ -16,7 +16,7 @@ from fusionodom.pipeline import PipelineConfig, ground_truth_trajectory
 from fusionodom.pipeline.comparison import MethodResult, compare, format_table
 from fusionodom.viz.plots import plot_forward_signal, plot_trajectories
 
-__all__ = ["register", "DEMO_METHODS"]
+__all__ = ["add_arguments", "DEMO_METHODS"]
 
 _MARKER = ".fusionodom-demo"
 
@@ -45,18 +45,14 @@ DEMO_METHODS = {
 }
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``demo`` subcommand."""
-    p = sub.add_parser(
-        "demo",
-        help="simulate an RDD-like log and compare scan matching, Doppler and the fusers",
-        description=(
-            "The main job: simulate a short 'mixed' route (a feature-rich campus, a "
-            "tree tunnel where scan matching fails, a wall), run raw correlative scan "
-            "matching, the Doppler velocity estimator alone and the softmax, kalman and "
-            "pose-graph fusers, print a table of KITTI metrics (one row per method, as "
-            "the paper's Table II) and write plots. No training, no download."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``demo`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "The main job: simulate a short 'mixed' route (a feature-rich campus, a "
+        "tree tunnel where scan matching fails, a wall), run raw correlative scan "
+        "matching, the Doppler velocity estimator alone and the softmax, kalman and "
+        "pose-graph fusers, print a table of KITTI metrics (one row per method, as "
+        "the paper's Table II) and write plots. No training, no download."
     )
     p.add_argument(
         "--out",

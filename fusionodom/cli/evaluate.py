@@ -10,25 +10,21 @@ from fusionodom.pipeline import Trajectory
 from fusionodom.pipeline.evaluation import evaluate
 from fusionodom.pipeline.steps import StepRecorder
 
-__all__ = ["register"]
+__all__ = ["add_arguments"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``evaluate`` subcommand."""
-    p = sub.add_parser(
-        "evaluate",
-        help="KITTI metrics of an odometry file against ground truth",
-        description=(
-            "Compare two Oxford-format odometry CSVs (radar_odometry.csv columns): KITTI "
-            "translational error (%) and rotational error (deg/km) over segments of "
-            "100..800 m along the ground-truth path, catastrophic frames (|t_x error| > "
-            "1 m) and the frame count. Rows are matched by their scan timestamps; an "
-            "estimate covering part of the ground truth is scored on its longest unbroken "
-            "run, and the output says how many frames matched. With "
-            "--steps (a run's steps.csv), also each estimator's calibration per axis: the "
-            "mean normalised error squared NEES = mean((error/sigma)^2), 1 when its "
-            "covariance is honest, and the fraction of frames inside 2 sigma (0.95)."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``evaluate`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Compare two Oxford-format odometry CSVs (radar_odometry.csv columns): KITTI "
+        "translational error (%) and rotational error (deg/km) over segments of "
+        "100..800 m along the ground-truth path, catastrophic frames (|t_x error| > "
+        "1 m) and the frame count. Rows are matched by their scan timestamps; an "
+        "estimate covering part of the ground truth is scored on its longest unbroken "
+        "run, and the output says how many frames matched. With "
+        "--steps (a run's steps.csv), also each estimator's calibration per axis: the "
+        "mean normalised error squared NEES = mean((error/sigma)^2), 1 when its "
+        "covariance is honest, and the fraction of frames inside 2 sigma (0.95)."
     )
     p.add_argument("--gt", required=True, metavar="GT.csv", help="ground-truth odometry CSV")
     p.add_argument("--est", required=True, metavar="EST.csv", help="estimated odometry CSV")

@@ -10,7 +10,7 @@ from fusionodom.errors import ConfigError, OutputExistsError
 from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES, write_kitti, write_tum
 from fusionodom.pipeline import Trajectory
 
-__all__ = ["register", "parse_exports", "write_exports", "export_trajectory"]
+__all__ = ["add_arguments", "parse_exports", "write_exports", "export_trajectory"]
 
 
 def parse_exports(text: str | None) -> tuple[str, ...]:
@@ -42,19 +42,15 @@ def write_exports(out_dir: Path, trajectory: Trajectory, formats: Sequence[str])
     return [export_trajectory(trajectory, f, Path(out_dir) / EXPORT_SUFFIXES[f]) for f in formats]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``export`` subcommand."""
-    p = sub.add_parser(
-        "export",
-        help="write an odometry CSV as a TUM, KITTI or Oxford trajectory file",
-        description=(
-            "Chain an Oxford-format odometry CSV (fusionodom run's odometry.csv, or a "
-            "gt/radar_odometry.csv) into absolute poses in the first scan's frame and write "
-            "them for evo, the KITTI devkit or the TUM tools: tum (t x y z qx qy qz qw, t in "
-            "seconds), kitti (12 numbers per line: the 3x4 pose matrix, row-major) or oxford "
-            "(the relative-pose CSV again). Frame: x forward, y right, z down (docs/"
-            "conventions.md). An odometry file with a gap cannot be chained and is refused."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``export`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Chain an Oxford-format odometry CSV (fusionodom run's odometry.csv, or a "
+        "gt/radar_odometry.csv) into absolute poses in the first scan's frame and write "
+        "them for evo, the KITTI devkit or the TUM tools: tum (t x y z qx qy qz qw, t in "
+        "seconds), kitti (12 numbers per line: the 3x4 pose matrix, row-major) or oxford "
+        "(the relative-pose CSV again). Frame: x forward, y right, z down (docs/"
+        "conventions.md). An odometry file with a gap cannot be chained and is refused."
     )
     p.add_argument("odometry", metavar="ODOMETRY.csv", help="Oxford-format odometry CSV")
     p.add_argument(

@@ -12,20 +12,16 @@ from fusionodom.cli.options import add_dataset_option
 from fusionodom.errors import LogFormatError
 from fusionodom.io import RadarLog
 
-__all__ = ["register", "log_summary"]
+__all__ = ["add_arguments", "log_summary"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``info`` subcommand."""
-    p = sub.add_parser(
-        "info",
-        help="print what a radar log holds",
-        description=(
-            "Print what a radar log directory holds: number of scans, azimuths x bins, "
-            "bin size, chirp convention (and what 'auto' detected), time span, how "
-            "many scan pairs have ground truth, and where every sensor setting came from "
-            "(radar_config.json, a --dataset preset, or the defaults)."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``info`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Print what a radar log directory holds: number of scans, azimuths x bins, "
+        "bin size, chirp convention (and what 'auto' detected), time span, how "
+        "many scan pairs have ground truth, and where every sensor setting came from "
+        "(radar_config.json, a --dataset preset, or the defaults)."
     )
     p.add_argument(
         "log_dir", metavar="LOG_DIR", help="a log directory (radar.timestamps, radar/*.png)"

@@ -1,11 +1,12 @@
 """Entry point of the ``fusionodom`` command.
 
-Subcommands are a table of ``name -> module`` entries (:data:`SUBCOMMANDS`); each
-module exposes ``register(subparsers)``. Only the module of the subcommand being run
+Subcommands are a table of ``name -> module`` entries (:data:`SUBCOMMANDS`); the
+table makes each subcommand's parser (name and ``--help`` line, written only there)
+and the module's ``add_arguments(parser)`` fills it: description, options and
+``func``, a callable ``(args) -> int``. Only the module of the subcommand being run
 is imported, so ``fusionodom --help`` and ``fusionodom info LOG`` start without
-loading torch, GTSAM or matplotlib. To add a subcommand, add one :class:`Subcommand`
-row (its ``help`` is the line ``fusionodom --help`` shows; a test checks it matches
-the module's own).
+loading torch, GTSAM or matplotlib. To add a subcommand, write a module with
+``add_arguments`` and add one :class:`Subcommand` row.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from dataclasses import dataclass
 
 from fusionodom.errors import FusionOdomError
 
-__all__ = ["Subcommand", "SUBCOMMANDS", "build_parser", "main"]
+__all__ = ["Subcommand", "SUBCOMMANDS", "add_subcommand", "build_parser", "main"]
 
 
 @dataclass(frozen=True)
@@ -30,8 +31,9 @@ class Subcommand:
 
     Attributes:
         name: what the user types (``fusionodom NAME``).
-        module: the module whose ``register(subparsers)`` adds the full parser.
-        help: the one-line summary ``fusionodom --help`` lists.
+        module: the module whose ``add_arguments(parser)`` fills the parser.
+        help: the one-line summary ``fusionodom --help`` lists (and the
+            subcommand's own ``--help`` starts with, when it has no description).
     """
 
     name: str
@@ -91,6 +93,20 @@ def _available(entry: Subcommand) -> bool:
         return False
 
 
+def add_subcommand(
+    sub: argparse._SubParsersAction, entry: Subcommand, *, full: bool = True
+) -> argparse.ArgumentParser:
+    """Add ``entry``'s parser to ``sub``; ``full`` imports its module to fill it.
+
+    Without ``full`` the parser has only the name and help line (``fusionodom --help``
+    lists every subcommand without importing any of them).
+    """
+    p = sub.add_parser(entry.name, help=entry.help, description=entry.help)
+    if full:
+        importlib.import_module(entry.module).add_arguments(p)
+    return p
+
+
 def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     """The top-level parser.
 
@@ -114,10 +130,7 @@ def build_parser(command: str | None = None) -> argparse.ArgumentParser:
     for entry in SUBCOMMANDS:
         if not _available(entry):
             continue
-        if command is None or entry.name == command:
-            importlib.import_module(entry.module).register(sub)
-        else:
-            sub.add_parser(entry.name, help=entry.help, description=entry.help)
+        add_subcommand(sub, entry, full=command is None or entry.name == command)
     return parser
 
 

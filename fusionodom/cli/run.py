@@ -33,26 +33,22 @@ from fusionodom.pipeline.steps import StepRecorder
 from fusionodom.registry import list_estimators, list_fusers
 from fusionodom.viz.report import OUTPUT_FILES, write_report
 
-__all__ = ["register"]
+__all__ = ["add_arguments"]
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``run`` subcommand."""
-    p = sub.add_parser(
-        "run",
-        help="estimate odometry for one radar log",
-        description=(
-            "Run estimators and a fuser over a radar log and write OUT_DIR/odometry.csv (Oxford "
-            "radar_odometry.csv columns, one row per consecutive scan pair), OUT_DIR/steps.csv "
-            "(per step: each estimator's mean and sigma, the fuser's weights and gate decisions),"
-            " OUT_DIR/metrics.json when the log has ground truth (KITTI errors and per-estimator "
-            "NEES), OUT_DIR/run.json, and plots (trajectory.png, forward_signal.png with the "
-            "fuser's weights underneath). The run ends with a summary line; a degraded run (an "
-            "estimator invalid for more than 20 % of frames, more than 20 % of frames coasted, "
-            "unreadable scans, a chirp parity the data contradicts, sensor defaults used) prints "
-            'WARNING: lines and says "degraded": true in run.json and metrics.json. Outputs are '
-            "written beside OUT_DIR and renamed into place at the end."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``run`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Run estimators and a fuser over a radar log and write OUT_DIR/odometry.csv (Oxford "
+        "radar_odometry.csv columns, one row per consecutive scan pair), OUT_DIR/steps.csv "
+        "(per step: each estimator's mean and sigma, the fuser's weights and gate decisions),"
+        " OUT_DIR/metrics.json when the log has ground truth (KITTI errors and per-estimator "
+        "NEES), OUT_DIR/run.json, and plots (trajectory.png, forward_signal.png with the "
+        "fuser's weights underneath). The run ends with a summary line; a degraded run (an "
+        "estimator invalid for more than 20 % of frames, more than 20 % of frames coasted, "
+        "unreadable scans, a chirp parity the data contradicts, sensor defaults used) prints "
+        'WARNING: lines and says "degraded": true in run.json and metrics.json. Outputs are '
+        "written beside OUT_DIR and renamed into place at the end."
     )
     p.add_argument("log_dir", metavar="LOG_DIR", help="radar log directory (real or simulated)")
     p.add_argument("--out", required=True, metavar="OUT_DIR", help="directory for the outputs")

@@ -20,7 +20,7 @@ from fusionodom.sim import (
 from fusionodom.sim.artefacts import ArtefactSettings
 from fusionodom.sim.sensor import BYTE10_MODES, PARITIES
 
-__all__ = ["SENSOR_OPTIONS", "add_sensor_arguments", "register", "sensor_from_args"]
+__all__ = ["SENSOR_OPTIONS", "add_sensor_arguments", "add_arguments", "sensor_from_args"]
 
 
 #: The sensor settings on the command line (shared with make-splits); help and defaults
@@ -71,18 +71,14 @@ def _artefacts(off: list[str] | None) -> ArtefactSettings:
     )
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``simulate`` subcommand."""
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``simulate`` subcommand's parser: description, options, ``func``."""
     routes = "; ".join(f"{k}: {v}" for k, v in ROUTE_DESCRIPTIONS.items())
-    p = sub.add_parser(
-        "simulate",
-        help="write a simulated Doppler radar log (wall, tunnel, campus, mixed)",
-        description=(
-            "Simulate a Navtech CTS350-X-class FMCW scanning radar with alternating up/down "
-            "chirps driving a named route, and write the log in the real layout "
-            "(radar/*.png, radar.timestamps, radar_config.json, gt/radar_odometry.csv, "
-            f"gt/velocity.csv). Routes: {routes}. The same arguments give a bit-identical log."
-        ),
+    p.description = (
+        "Simulate a Navtech CTS350-X-class FMCW scanning radar with alternating up/down "
+        "chirps driving a named route, and write the log in the real layout "
+        "(radar/*.png, radar.timestamps, radar_config.json, gt/radar_odometry.csv, "
+        f"gt/velocity.csv). Routes: {routes}. The same arguments give a bit-identical log."
     )
     p.add_argument("--route", required=True, nargs="+", metavar="ROUTE",
                    help="route name(s): " + ", ".join(ROUTE_DESCRIPTIONS) + "; with several "

@@ -14,7 +14,7 @@ from fusionodom.errors import ConfigError
 from fusionodom.sim import num_scans
 from fusionodom.sim.splits import MANIFEST, SplitRecipe, SplitSpec, make_splits, plan_splits
 
-__all__ = ["recipe_from_args", "register"]
+__all__ = ["recipe_from_args", "add_arguments"]
 
 
 _SEED_OPTIONS = (FieldOption(field="seed_base", flag="--seed-base", metavar="N"),)
@@ -31,19 +31,15 @@ def _minutes_option(split: str) -> FieldOption:
     )
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``make-splits`` subcommand."""
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``make-splits`` subcommand's parser: description, options, ``func``."""
     d = SplitRecipe()
-    p = sub.add_parser(
-        "make-splits",
-        help="simulate train/val/test logs from disjoint seeds and route mixes",
-        description=(
-            "Write a simulated data set for the learned estimators: OUT/train, OUT/val and "
-            "OUT/test hold one log per (route, seed), seeds disjoint across splits "
-            "(seed base + 1000/2000/3000 + i), routes cycled from each split's mix "
-            f"(train: {', '.join(d.train.routes)}; val: {', '.join(d.val.routes)}; "
-            f"test: {', '.join(d.test.routes)}), and OUT/{MANIFEST} lists them."
-        ),
+    p.description = (
+        "Write a simulated data set for the learned estimators: OUT/train, OUT/val and "
+        "OUT/test hold one log per (route, seed), seeds disjoint across splits "
+        "(seed base + 1000/2000/3000 + i), routes cycled from each split's mix "
+        f"(train: {', '.join(d.train.routes)}; val: {', '.join(d.val.routes)}; "
+        f"test: {', '.join(d.test.routes)}), and OUT/{MANIFEST} lists them."
     )
     p.add_argument("--out", required=True, metavar="DIR", help="root directory of the data set")
     for spec in d.splits:

@@ -14,7 +14,7 @@ from fusionodom.estimators.learned import DAVE_INPUTS
 from fusionodom.io import is_log_dir
 from fusionodom.train import PROFILES, DaveTrainConfig, MaskTrainConfig, fit, last_path, profile
 
-__all__ = ["register", "config_from_args"]
+__all__ = ["add_arguments", "config_from_args"]
 
 
 def _log_dirs(paths: list[str], what: str) -> list[Path]:
@@ -66,17 +66,13 @@ def _add_common(p: argparse.ArgumentParser) -> None:
     add_progress_option(p)
 
 
-def register(sub: argparse._SubParsersAction) -> None:
-    """Add the ``train`` subcommand."""
-    p = sub.add_parser(
-        "train",
-        help="train DAVE-NN or the masking network G",
-        description=(
-            "Train a learned estimator on radar logs with ground truth (simulated or real). "
-            "One code path for a CPU, a GPU (mixed precision) and many processes: "
-            "`torchrun --nproc_per_node N -m fusionodom train ...` trains with "
-            "DistributedDataParallel (gloo on CPU, NCCL on GPUs)."
-        ),
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    """Fill the ``train`` subcommand's parser: description, options, ``func``."""
+    p.description = (
+        "Train a learned estimator on radar logs with ground truth (simulated or real). "
+        "One code path for a CPU, a GPU (mixed precision) and many processes: "
+        "`torchrun --nproc_per_node N -m fusionodom train ...` trains with "
+        "DistributedDataParallel (gloo on CPU, NCCL on GPUs)."
     )
     tsub = p.add_subparsers(dest="task", metavar="TASK", required=True)
     d = tsub.add_parser("dave", help="DAVE-NN: motion from one Doppler scan",
