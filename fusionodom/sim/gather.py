@@ -66,17 +66,29 @@ def scan_geometry(scene: Scene, model: SensorModel, t_first_s: float) -> ScanGeo
 
 @dataclass(frozen=True, eq=False)
 class Candidates:
-    """Scatterers near one scan, with their owner (0: static, k: agent k − 1)."""
+    """Scatterers near one scan, with their owner and the owners' motion per row.
+
+    Attributes:
+        sc: the scatterers (agents' in their owner's body frame).
+        owner: ``(N,)`` owner of each (0: the static world, k: agent k − 1).
+        approx_xy: ``(N, 2)`` world positions at mid-scan (for row assignment).
+        pose_tab: ``(K + 1, A, 3)`` world pose of each owner at each row's time
+            (owner 0: the identity).
+        vel_tab: ``(K + 1, A, 3)`` each owner's world velocity ``(v_x, v_y, ω)``
+            then (m/s, rad/s; owner 0: zero).
+    """
 
     sc: Scatterers
     owner: NDArray[np.intp]
-    approx_xy: NDArray[np.float64]  # world position at mid-scan (for row assignment)
+    approx_xy: NDArray[np.float64]
+    pose_tab: NDArray[np.float64]
+    vel_tab: NDArray[np.float64]
 
 
 def gather(
     scene: Scene, model: SensorModel, geo: ScanGeometry, rng: np.random.Generator
-) -> tuple[Candidates, NDArray[np.float64], NDArray[np.float64], OcclusionBuffer]:
-    """Candidate scatterers, per-owner row poses/velocities and the occlusion buffer.
+) -> tuple[Candidates, OcclusionBuffer]:
+    """Candidate scatterers (with their owners' row poses and velocities) and occlusion.
 
     This scan's leaves are drawn here (a fresh realisation of the foliage medium).
     """
@@ -147,7 +159,6 @@ def gather(
         next_id += len(agent.segments)
     fol = world.foliage_near(mid, reach)
     occ = build_occlusion(
-        cells=cfg.occlusion_cells,
         cell_poses=geo.cell_poses,
         seg_p0=np.concatenate(seg_p0),
         seg_p1=np.concatenate(seg_p1),
@@ -159,11 +170,13 @@ def gather(
         margin_m=cfg.occlusion_margin_m,
     )
     cand = Candidates(
-        sc=Scatterers.concat(parts), owner=np.concatenate(owners), approx_xy=np.concatenate(approx)
+        sc=Scatterers.concat(parts),
+        owner=np.concatenate(owners),
+        approx_xy=np.concatenate(approx),
+        pose_tab=np.stack(owner_pose),
+        vel_tab=np.concatenate([np.stack(owner_vel), np.stack(owner_omega)[..., None]], axis=-1),
     )
-    pose_tab = np.stack(owner_pose)  # (K + 1, A, 3)
-    vel_tab = np.concatenate([np.stack(owner_vel), np.stack(owner_omega)[..., None]], axis=-1)
-    return cand, pose_tab, vel_tab, occ
+    return cand, occ
 
 
 def static_candidates(

@@ -149,16 +149,19 @@ def candidate_cells(
 
 
 def _ray_hits(
-    seg: NDArray[np.intp],
-    cell: NDArray[np.intp],
-    p0: NDArray[np.float64],
-    p1: NDArray[np.float64],
-    cell_poses: NDArray[np.float64],
-    cell_alpha: NDArray[np.float64],
-) -> tuple[NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64], NDArray[np.float64]]:
-    """Range ``t`` along each cell's ray to each segment, and whether it hits."""
+    p0: NDArray[np.float64], p1: NDArray[np.float64], cell_poses: NDArray[np.float64]
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.float64], NDArray[np.float64]]:
+    """Where each cell's ray (from its own sensor pose) meets the segments ``p0 → p1``.
+
+    Returns:
+        ``(seg, cell, t, e)`` for each hit: the segment, the cell, the range along the
+        ray (m) and the ray's ``(H, 2)`` unit direction (world).
+    """
+    cells = cell_poses.shape[0]
+    probe = cell_poses[[0, cells // 2, cells - 1]]
+    seg, cell = candidate_cells(p0, p1, probe, cells)
     o = cell_poses[cell]
-    phi = o[:, 2] + cell_alpha[cell]
+    phi = o[:, 2] + (cell + 0.5) * (2 * np.pi / cells)
     ex, ey = np.cos(phi), np.sin(phi)
     a = p0[seg]
     d = p1[seg] - a
@@ -169,12 +172,11 @@ def _ray_hits(
     t = (ax * d[:, 1] - ay * d[:, 0]) / den
     u = (ax * ey - ay * ex) / den
     hit = ok & (t > 0.0) & (u >= 0.0) & (u <= 1.0)
-    return t, hit, ex, ey
+    return seg[hit], cell[hit], t[hit], np.stack([ex[hit], ey[hit]], axis=1)
 
 
 def build_occlusion(
     *,
-    cells: int,
     cell_poses: NDArray[np.float64],
     seg_p0: NDArray[np.float64],
     seg_p1: NDArray[np.float64],
@@ -188,8 +190,8 @@ def build_occlusion(
     """Ray-cast the opaque segments and foliage edges near one scan.
 
     Args:
-        cells: azimuth cells per revolution.
-        cell_poses: ``(C, 3)`` sensor pose (world) when the beam points at each cell.
+        cell_poses: ``(C, 3)`` sensor pose (world) when the beam points at each of the
+            ``C`` azimuth cells of a revolution (cell ``k`` centred on ``(k + ½) 2π / C``).
         seg_p0: ``(M, 2)`` opaque segments' start points (world, m).
         seg_p1: ``(M, 2)`` their end points.
         seg_id: ``(M,)`` their ids (what scatterers refer to).
@@ -199,14 +201,11 @@ def build_occlusion(
         loss_db_per_m: one-way foliage loss (dB/m).
         margin_m: visibility margin behind the first surface (m).
     """
-    alpha = (np.arange(cells) + 0.5) * (2 * np.pi / cells)
-    probe = cell_poses[[0, cells // 2, cells - 1]]
+    cells = cell_poses.shape[0]
     z = np.full(cells, np.inf)
     zid = np.full(cells, -1, np.int64)
     if seg_p0.shape[0]:
-        s, c = candidate_cells(seg_p0, seg_p1, probe, cells)
-        t, hit, _, _ = _ray_hits(s, c, seg_p0, seg_p1, cell_poses, alpha)
-        s, c, t = s[hit], c[hit], t[hit]
+        s, c, t, _ = _ray_hits(seg_p0, seg_p1, cell_poses)
         if t.size:
             # Nearest hit per cell: sort by (cell, t) and keep each cell's first entry.
             order = np.lexsort((t, c))
@@ -219,10 +218,8 @@ def build_occlusion(
     slope_cum = np.zeros(1)
     moment_cum = np.zeros(1)
     if fol_p0.shape[0]:
-        s, c = candidate_cells(fol_p0, fol_p1, probe, cells)
-        t, hit, ex, ey = _ray_hits(s, c, fol_p0, fol_p1, cell_poses, alpha)
-        entering = (ex * fol_out[s, 0] + ey * fol_out[s, 1]) < 0
-        s, c, t, entering = s[hit], c[hit], t[hit], entering[hit]
+        s, c, t, e = _ray_hits(fol_p0, fol_p1, cell_poses)
+        entering = (e[:, 0] * fol_out[s, 0] + e[:, 1] * fol_out[s, 1]) < 0
         if t.size:
             k = c.astype(np.float64) * _KEY_SCALE + np.minimum(t, _KEY_SCALE - 1.0)
             order = np.argsort(k, kind="stable")

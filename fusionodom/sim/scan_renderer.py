@@ -31,14 +31,15 @@ Step 1 and the row assignment of step 2 live in :mod:`fusionodom.sim.gather`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import scipy.fft as sfft
 from numpy.typing import NDArray
 
 from fusionodom.sim.artefacts import render_artefacts
-from fusionodom.sim.gather import ScanGeometry, assign_rows, gather
+from fusionodom.sim.gather import Candidates, ScanGeometry, assign_rows, gather
 from fusionodom.sim.occlusion import OcclusionBuffer
-from fusionodom.sim.scatterers import Scatterers
 from fusionodom.sim.sensor import SensorModel
 from fusionodom.sim.world import Scene
 
@@ -91,14 +92,13 @@ class ScanRenderer:
         scene, model = self.scene, self.model
         cfg = model.config
         a = cfg.num_azimuths
-        cand, pose_tab, vel_tab, occ = gather(scene, model, geo, rng)
-        sc = cand.sc
-        n = len(sc)
+        cand, occ = gather(scene, model, geo, rng)
+        n = len(cand.sc)
 
         deposits: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]] = []
         if n:
             j0 = assign_rows(cand.approx_xy, model, geo)
-            keep, p0, ghost = _scatterer_power(sc, cand.owner, j0, model, geo, pose_tab, occ)
+            keep, p0, ghost = _scatterer_power(cand, j0, model, geo, occ)
             ii = np.flatnonzero(keep)
             # Each scatterer in as many rows as its power keeps it visible (exact bound).
             width = model.rows_needed(p0[ii])
@@ -112,7 +112,7 @@ class ScanRenderer:
             if groups:
                 pi = np.concatenate([g[0] for g in groups])
                 pj = np.concatenate([g[1] for g in groups])
-                _pairs(sc, cand.owner, pi, pj, p0, ghost, model, geo, pose_tab, vel_tab, deposits)
+                _pairs(cand, pi, pj, p0, ghost, model, geo, deposits)
 
         # Noise and clutter first (they overwrite the buffer), then leakage and returns.
         field = out if out is not None else np.empty((a, model.nfft), np.complex64)
@@ -149,50 +149,61 @@ def render_scan(
     return ScanRenderer(scene, model).render(geo, rng)
 
 
-def _positions(
-    sc: Scatterers,
-    owner: NDArray[np.intp],
-    pi: NDArray[np.intp],
-    pj: NDArray[np.intp],
-    pose_tab: NDArray[np.float64],
-) -> tuple[
-    NDArray[np.float64],
-    NDArray[np.float64],
-    NDArray[np.intp],
-    NDArray[np.float64],
-    NDArray[np.float64],
-]:
-    """World positions of scatterers ``pi`` at the times of rows ``pj``.
+@dataclass(frozen=True, eq=False)
+class _Sight:
+    """Lines of sight from the sensor to scatterers ``pi`` at the times of rows ``pj``.
+
+    Attributes:
+        dx: ``(P,)`` scatterer minus sensor position, world x (m, float32).
+        dy: ``(P,)`` the same, world y.
+        r: ``(P,)`` range (m, float32, at least 1 mm).
+        moving: indices (into ``pi``) of the pairs whose scatterer belongs to an agent.
+        rx: ``(len(moving),)`` those scatterers' offsets from their owner's origin,
+            world x (m).
+        ry: the same, world y.
+    """
+
+    dx: NDArray[np.float32]
+    dy: NDArray[np.float32]
+    r: NDArray[np.float32]
+    moving: NDArray[np.intp]
+    rx: NDArray[np.float64]
+    ry: NDArray[np.float64]
+
+
+def _sight(
+    cand: Candidates, pi: NDArray[np.intp], pj: NDArray[np.intp], geo: ScanGeometry
+) -> _Sight:
+    """Scatterers ``pi`` seen from the sensor at the times of rows ``pj``.
 
     Static scatterers (owner 0) are where they are; agents' are moved with their
-    owner's pose at that row's time.
-
-    Returns:
-        ``(px, py, moving, rx, ry)``: positions, the indices (into ``pi``) of agent
-        pairs, and those pairs' offsets from their owner's origin in world axes.
+    owner's pose at that row's time. Positions are subtracted in float64 (world
+    coordinates reach kilometres), the offsets kept in float32.
     """
-    xy = sc.xy[pi]
+    xy = cand.sc.xy[pi]
     px, py = xy[:, 0].copy(), xy[:, 1].copy()
-    moving = np.flatnonzero(owner[pi] != 0)
-    if moving.size == 0:
-        return px, py, moving, np.zeros(0), np.zeros(0)
-    op = pose_tab[owner[pi[moving]], pj[moving]]
-    c, s = np.cos(op[:, 2]), np.sin(op[:, 2])
-    bx, by = px[moving], py[moving]
-    rx = c * bx - s * by
-    ry = s * bx + c * by
-    px[moving] = op[:, 0] + rx
-    py[moving] = op[:, 1] + ry
-    return px, py, moving, rx, ry
+    moving = np.flatnonzero(cand.owner[pi] != 0)
+    rx = ry = np.zeros(0)
+    if moving.size:
+        op = cand.pose_tab[cand.owner[pi[moving]], pj[moving]]
+        c, s = np.cos(op[:, 2]), np.sin(op[:, 2])
+        bx, by = px[moving], py[moving]
+        rx = c * bx - s * by
+        ry = s * bx + c * by
+        px[moving] = op[:, 0] + rx
+        py[moving] = op[:, 1] + ry
+    sp = geo.poses[pj]
+    dx = (px - sp[:, 0]).astype(np.float32)
+    dy = (py - sp[:, 1]).astype(np.float32)
+    r = np.maximum(np.hypot(dx, dy), np.float32(1e-3))
+    return _Sight(dx=dx, dy=dy, r=r, moving=moving, rx=rx, ry=ry)
 
 
 def _scatterer_power(
-    sc: Scatterers,
-    owner: NDArray[np.intp],
+    cand: Candidates,
     j0: NDArray[np.intp],
     model: SensorModel,
     geo: ScanGeometry,
-    pose_tab: NDArray[np.float64],
     occ: OcclusionBuffer,
 ) -> tuple[NDArray[np.bool_], NDArray[np.float32], NDArray[np.bool_]]:
     """Boresight power of every scatterer at the row that sweeps across it.
@@ -210,18 +221,15 @@ def _scatterer_power(
         of square to the line of sight and within ``ghost_2r_max_range_m``).
     """
     cfg = model.config
-    idx = np.arange(len(sc))
-    px, py, moving, _, _ = _positions(sc, owner, idx, j0, pose_tab)
-    sp = geo.poses[j0]
-    dx = (px - sp[:, 0]).astype(np.float32)
-    dy = (py - sp[:, 1]).astype(np.float32)
-    r = np.maximum(np.hypot(dx, dy), np.float32(1e-3))
-    alpha = np.arctan2(dy, dx) - sp[:, 2].astype(np.float32)
+    sc = cand.sc
+    sight = _sight(cand, np.arange(len(sc)), j0, geo)
+    dx, dy, r, moving = sight.dx, sight.dy, sight.r, sight.moving
+    alpha = np.arctan2(dy, dx) - geo.poses[j0, 2].astype(np.float32)
     # Incidence: the normal turns with its owner.
     nx = sc.normal[:, 0].copy()
     ny = sc.normal[:, 1].copy()
     if moving.size:
-        th = pose_tab[owner[moving], j0[moving], 2]
+        th = cand.pose_tab[cand.owner[moving], j0[moving], 2]
         c, s = np.cos(th).astype(np.float32), np.sin(th).astype(np.float32)
         nx[moving], ny[moving] = c * nx[moving] - s * ny[moving], s * nx[moving] + c * ny[moving]
     iso = (nx == 0) & (ny == 0)
@@ -246,30 +254,24 @@ def _scatterer_power(
 
 
 def _pairs(
-    sc: Scatterers,
-    owner: NDArray[np.intp],
+    cand: Candidates,
     pi: NDArray[np.intp],
     pj: NDArray[np.intp],
     p0: NDArray[np.float32],
     ghost: NDArray[np.bool_],
     model: SensorModel,
     geo: ScanGeometry,
-    pose_tab: NDArray[np.float64],
-    vel_tab: NDArray[np.float64],
     out: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]],
 ) -> None:
     """Evaluate (scatterer, row) pairs at the row's own time; append bin deposits.
 
     Range, bearing and closing speed use the exact sensor pose and velocity of the
-    row's timestamp (and the agent's pose then); positions are subtracted in float64
-    (world coordinates reach kilometres), the rest runs in float32.
+    row's timestamp (and the agent's pose then), through :func:`_sight`; the rest
+    runs in float32.
     """
     cfg = model.config
-    px, py, moving, rx, ry = _positions(sc, owner, pi, pj, pose_tab)
-    sp = geo.poses[pj]
-    dx = (px - sp[:, 0]).astype(np.float32)
-    dy = (py - sp[:, 1]).astype(np.float32)
-    r = np.maximum(np.hypot(dx, dy), np.float32(1e-3))
+    sight = _sight(cand, pi, pj, geo)
+    dx, dy, r, moving = sight.dx, sight.dy, sight.r, sight.moving
     row_dir = (geo.poses[:, 2] + model.azimuths).astype(np.float32)
     dtheta = np.arctan2(dy, dx) - row_dir[pj]
     dtheta = np.mod(dtheta + np.float32(np.pi), np.float32(_TWO_PI)) - np.float32(np.pi)
@@ -279,9 +281,9 @@ def _pairs(
     vx, vy = sv[:, 0], sv[:, 1]
     if moving.size:
         # Target point velocity: owner velocity + ω × (point − origin).
-        ov = vel_tab[owner[pi[moving]], pj[moving]]
-        vx[moving] -= (ov[:, 0] - ov[:, 2] * ry).astype(np.float32)
-        vy[moving] -= (ov[:, 1] + ov[:, 2] * rx).astype(np.float32)
+        ov = cand.vel_tab[cand.owner[pi[moving]], pj[moving]]
+        vx[moving] -= (ov[:, 0] - ov[:, 2] * sight.ry).astype(np.float32)
+        vy[moving] -= (ov[:, 1] + ov[:, 2] * sight.rx).astype(np.float32)
     u = (vx * dx + vy * dy) / r
     keep = np.flatnonzero(power > 1e-3)  # 30 dB below the noise: invisible even summed
     if keep.size == 0:
@@ -290,7 +292,7 @@ def _pairs(
     r_k, u_k, rows = r[keep], u[keep], pj[keep]
     shift = model.chirp[rows].astype(np.float32) * np.float32(cfg.doppler_beta_s)
     phase = np.float32(4.0 * np.pi / cfg.wavelength_m) * r_k
-    phase += sc.phase[pi[keep]]
+    phase += cand.sc.phase[pi[keep]]
     out.append(_deposit(rows, r_k + shift * u_k, amp, phase, model))
     # Double bounce via the ego vehicle: twice the range, twice the closing speed.
     g2 = np.flatnonzero(ghost[pi[keep]])
