@@ -13,7 +13,7 @@ import pytest
 
 from fusionodom.radar.zigzag import pair_shifts
 from fusionodom.sim import Scene, SensorConfig, simulate
-from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.builder import Surface, WorldBuilder
 from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion
 from fusionodom.sim.scenery import car_body
 from fusionodom.sim.world import Agent, ClutterZone
@@ -144,7 +144,7 @@ def _alternating_shift(scan, rows, lo_bin, hi_bin):
 def test_wall_ahead_at_10_mph_shows_a_zigzag_of_two_beta_u():
     v = 4.4704  # 10 mph
     b = WorldBuilder(np.random.default_rng(2))
-    b.add_surface([30.0, -25.0], [30.0, 25.0], rcs_per_m=0.3, facing=[0, 0], specular=10.0)
+    b.add_surface([30.0, -25.0], [30.0, 25.0], Surface(rcs_per_m=0.3, specular=10.0), facing=[0, 0])
     scan = first_scan(b, straight_ego(v))
     t = row_times(scan)
     lo, hi = int(to_bin(26.0)), int(to_bin(40.0))
@@ -180,7 +180,8 @@ def test_zigzag_grows_with_speed_and_cos_azimuth():
     for a0 in ang:
         c = 25.0 * np.array([np.cos(a0), np.sin(a0)])
         tvec = np.array([-np.sin(a0), np.cos(a0)])
-        b.add_surface(c - 2.0 * tvec, c + 2.0 * tvec, rcs_per_m=0.3, facing=[0, 0], specular=10.0)
+        wall = Surface(rcs_per_m=0.3, specular=10.0)
+        b.add_surface(c - 2.0 * tvec, c + 2.0 * tvec, wall, facing=[0, 0])
     lo, hi = int(to_bin(20.0)), int(to_bin(30.0))
     results = {}
     for v in (5.0, 10.0):
@@ -209,7 +210,7 @@ def test_chase_car_at_ego_speed_shows_no_zigzag_while_static_targets_do():
         radius_m=2.5,
     )
     b = WorldBuilder(np.random.default_rng(6))
-    b.add_surface([-15.0, -8.0], [-15.0, -5.0], rcs_per_m=1.0, facing=[0, 0], specular=10.0)
+    b.add_surface([-15.0, -8.0], [-15.0, -5.0], Surface(rcs_per_m=1.0), facing=[0, 0])
     scan = first_scan(b, ego, agents=[chase])
     a = np.angle(np.exp(1j * scan.azimuths))
     behind = [
@@ -241,7 +242,8 @@ def test_wall_hides_a_reflector_behind_it():
         b = WorldBuilder(np.random.default_rng(7))
         b.add_points(np.array([[30.0, 0.0]]), 20.0)
         if with_wall:
-            b.add_surface([20.0, -3.0], [20.0, 3.0], rcs_per_m=0.3, facing=[0, 0], specular=0.0)
+            wall = Surface(rcs_per_m=0.3, specular=0.0)
+            b.add_surface([20.0, -3.0], [20.0, 3.0], wall, facing=[0, 0])
         return first_scan(b, straight_ego(0.0))
 
     open_scan, hidden_scan = scene(False), scene(True)
@@ -289,7 +291,7 @@ def test_vegetation_decorrelates_between_scans_but_walls_do_not():
             ]
         )
         b.add_polygon_foliage(piece, density_per_m2=25.0, rcs_m2=0.01)
-    b.add_surface([-12.0, -6.0], [-12.0, 6.0], rcs_per_m=0.3, facing=[0, 0], specular=0.0)
+    b.add_surface([-12.0, -6.0], [-12.0, 6.0], Surface(rcs_per_m=0.3, specular=0.0), facing=[0, 0])
     ego = straight_ego(0.0)
     scene = Scene(name="veg", world=b.build(), ego=ego, clutter=QUIET, duration_s=0.5)
     s0, s1 = (it.scan.power_float for it in simulate(scene, sensor=CFG, seed=10))
@@ -405,9 +407,8 @@ def test_receiver_saturates_instead_of_wrapping():
 # --------------------------------------------------------------------- multipath
 def test_mirror_wall_ghost_appears_at_the_mirror_image():
     b = WorldBuilder(np.random.default_rng(14))
-    b.add_surface(
-        [-40.0, 10.0], [40.0, 10.0], rcs_per_m=0.05, facing=[0, 0], specular=0.0, mirror=0.3
-    )
+    mirror = Surface(rcs_per_m=0.05, specular=0.0, mirror=0.3)
+    b.add_surface([-40.0, 10.0], [40.0, 10.0], mirror, facing=[0, 0])
     b.add_points(np.array([[20.0, 5.0]]), 30.0)
     scan = first_scan(b, straight_ego(0.0))
     image = np.array([20.0, 15.0])  # the pole mirrored across y = 10

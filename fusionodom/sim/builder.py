@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -17,7 +17,35 @@ from fusionodom.sim.scatterers import (
 )
 from fusionodom.sim.world import World
 
-__all__ = ["WorldBuilder", "mirror_ghosts"]
+__all__ = ["Surface", "WorldBuilder", "mirror_ghosts"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class Surface:
+    """How an extended surface returns radar: what :meth:`WorldBuilder.add_surface` samples.
+
+    The scenery's surfaces (building walls, signs, fences, car bodies, kerbs) are named
+    instances in :mod:`fusionodom.sim.scenery`; ``dataclasses.replace`` makes a variant.
+
+    Attributes:
+        rcs_per_m: mean diffuse RCS per metre of surface at normal incidence (m²/m).
+        spacing_m: distance between samples (m); well below the range resolution.
+        specular: specular lobe peak relative to the diffuse return.
+        roughness_m: random displacement of the samples along the normal (m).
+        opaque: also an opaque segment (it hides what is behind it).
+        two_sided: returns from both faces (fences, free-standing walls).
+        mirror: power reflectivity for multipath ghosts (0 for none).
+        ghost_2r: a metal face that also gives a double-bounce ghost at 2r.
+    """
+
+    rcs_per_m: float
+    spacing_m: float = 0.06
+    specular: float = 10.0
+    roughness_m: float = 0.01
+    opaque: bool = True
+    two_sided: bool = False
+    mirror: float = 0.0
+    ghost_2r: bool = False
 
 
 def mirror_ghosts(
@@ -161,42 +189,29 @@ class WorldBuilder:
         self,
         p0: ArrayLike,
         p1: ArrayLike,
+        surface: Surface,
         *,
-        rcs_per_m: float,
-        spacing_m: float = 0.06,
         normal_side: int = 1,
         facing: ArrayLike | None = None,
-        two_sided: bool = False,
-        specular: float = 10.0,
-        opaque: bool = True,
-        mirror: float = 0.0,
-        roughness_m: float = 0.01,
-        ghost_2r: bool = False,
     ) -> int:
         """Sample an extended surface between ``p0`` and ``p1`` densely.
 
-        Scatterers are ``spacing_m`` apart, jittered by ``roughness_m`` along the normal
-        and with Rayleigh-distributed amplitudes (mean RCS ``rcs_per_m · spacing_m``), so
-        the surface returns a speckled, incidence-dependent echo.
+        Scatterers are ``surface.spacing_m`` apart, jittered by ``surface.roughness_m``
+        along the normal and with Rayleigh-distributed amplitudes (mean RCS
+        ``rcs_per_m · spacing_m``), so the surface returns a speckled,
+        incidence-dependent echo.
 
         Args:
             p0: first end (world, m).
             p1: second end (world, m).
-            rcs_per_m: mean diffuse RCS per metre of surface at normal incidence (m²/m).
-            spacing_m: distance between samples (m); well below the range resolution.
+            surface: its radar properties.
             normal_side: +1 for the normal to the right of ``p0 → p1`` (seen from
                 above, y right), −1 for the left.
             facing: a point the returning face looks towards (overrides
                 ``normal_side``); e.g. the road for a building front.
-            two_sided: return from both faces (fences, free-standing walls).
-            specular: specular lobe peak relative to the diffuse return.
-            opaque: also add an opaque segment (returned index, else −1).
-            mirror: power reflectivity for multipath ghosts (0 for none).
-            roughness_m: random displacement of the samples along the normal (m).
-            ghost_2r: metal faces that also give a double-bounce ghost at 2r.
 
         Returns:
-            The opaque segment's index, or −1.
+            The opaque segment's index (``surface.opaque``), or −1.
         """
         a = np.asarray(p0, dtype=np.float64)
         b = np.asarray(p1, dtype=np.float64)
@@ -211,24 +226,24 @@ class WorldBuilder:
             n_hat = n_hat if float(n_hat @ toward) >= 0 else -n_hat
         else:
             n_hat = n_hat * normal_side
-        seg = self.add_segment(a, b, mirror=mirror) if opaque else -1
-        n = max(1, int(np.ceil(length / spacing_m)))
+        seg = self.add_segment(a, b, mirror=surface.mirror) if surface.opaque else -1
+        n = max(1, int(np.ceil(length / surface.spacing_m)))
         u = (np.arange(n) + self.rng.uniform(0.0, 1.0, n)) / n
         xy = (
             a[None, :]
             + u[:, None] * d[None, :]
-            + self.rng.normal(0.0, roughness_m, n)[:, None] * n_hat[None, :]
+            + self.rng.normal(0.0, surface.roughness_m, n)[:, None] * n_hat[None, :]
         )
         # Rayleigh amplitude → exponential RCS with the requested mean.
-        rcs = rcs_per_m * (length / n) * self.rng.exponential(1.0, n)
+        rcs = surface.rcs_per_m * (length / n) * self.rng.exponential(1.0, n)
         self.add_points(
             xy,
             rcs,
             normal=n_hat,
-            two_sided=two_sided,
-            specular=specular,
+            two_sided=surface.two_sided,
+            specular=surface.specular,
             segment=seg,
-            ghost_2r=ghost_2r,
+            ghost_2r=surface.ghost_2r,
         )
         return seg
 

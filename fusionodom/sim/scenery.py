@@ -21,15 +21,20 @@ car                 metal box 4.6 × 1.85 m (1 m² per metre, specular ×20, opa
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import replace
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.builder import Surface, WorldBuilder
 from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.scatterers import Scatterers, Segments
 
 __all__ = [
+    "BUILDING_WALL",
+    "CAR_BODY",
+    "FENCE_MESH",
+    "GLASS_FRONT",
     "add_building",
     "add_car",
     "add_fence",
@@ -45,6 +50,17 @@ __all__ = [
 
 CAR_LENGTH_M = 4.6
 CAR_WIDTH_M = 1.85
+
+#: A building's walls: dense diffuse samples, a specular lobe, opaque.
+BUILDING_WALL = Surface(rcs_per_m=0.3, spacing_m=0.1, specular=10.0, roughness_m=0.02)
+#: A glass front: a brighter specular lobe and a multipath mirror.
+GLASS_FRONT = replace(BUILDING_WALL, specular=25.0, mirror=0.2)
+#: A mesh fence: faint, two-sided, see-through.
+FENCE_MESH = Surface(
+    rcs_per_m=0.05, spacing_m=0.1, specular=3.0, roughness_m=0.02, opaque=False, two_sided=True
+)
+#: A car's metal sides (the front and back also give 2r ghosts: see :func:`car_body`).
+CAR_BODY = Surface(rcs_per_m=1.0, spacing_m=0.08, specular=20.0, roughness_m=0.01)
 
 
 def _polygon_sides(
@@ -62,29 +78,11 @@ def _polygon_sides(
     return out
 
 
-def add_building(
-    b: WorldBuilder,
-    vertices: ArrayLike,
-    *,
-    rcs_per_m: float = 0.3,
-    specular: float = 10.0,
-    mirror: float = 0.0,
-    spacing_m: float = 0.1,
-) -> None:
-    """A building: opaque, one-sided walls along a convex or rectangular outline."""
+def add_building(b: WorldBuilder, vertices: ArrayLike, *, walls: Surface = BUILDING_WALL) -> None:
+    """A building: one-sided walls along a convex or rectangular outline."""
     v = np.asarray(vertices, dtype=np.float64)
     for a, c, side in _polygon_sides(v):
-        b.add_surface(
-            a,
-            c,
-            rcs_per_m=rcs_per_m,
-            spacing_m=spacing_m,
-            normal_side=side,
-            specular=specular,
-            opaque=True,
-            mirror=mirror,
-            roughness_m=0.02,
-        )
+        b.add_surface(a, c, walls, normal_side=side)
 
 
 def add_pole(b: WorldBuilder, xy: ArrayLike, *, rcs_m2: float = 5.0) -> None:
@@ -98,15 +96,15 @@ def add_sign(b: WorldBuilder, xy: ArrayLike, facing: ArrayLike, *, width_m: floa
     f = f / np.hypot(*f)
     t = np.array([-f[1], f[0]])
     c = np.asarray(xy, dtype=np.float64)
+    # 1 m² of diffuse return whatever the width, a strong specular lobe, see-through.
+    plate = Surface(
+        rcs_per_m=1.0 / width_m, spacing_m=0.1, specular=30.0, roughness_m=0.0, opaque=False
+    )
     b.add_surface(
         c - 0.5 * width_m * t,
         c + 0.5 * width_m * t,
-        rcs_per_m=1.0 / width_m,
-        spacing_m=0.1,
+        plate,
         normal_side=1 if float(np.array([-t[1], t[0]]) @ f) > 0 else -1,
-        specular=30.0,
-        opaque=False,
-        roughness_m=0.0,
     )
 
 
@@ -238,16 +236,7 @@ def add_fence(
     """A mesh fence: a faint two-sided surface with regularly spaced posts."""
     a = np.asarray(p0, dtype=np.float64)
     c = np.asarray(p1, dtype=np.float64)
-    b.add_surface(
-        a,
-        c,
-        rcs_per_m=0.05,
-        spacing_m=0.1,
-        two_sided=True,
-        specular=3.0,
-        opaque=False,
-        roughness_m=0.02,
-    )
+    b.add_surface(a, c, FENCE_MESH)
     length = float(np.hypot(*(c - a)))
     k = max(1, int(length / post_spacing_m))
     u = np.linspace(0.0, 1.0, k + 1)
@@ -264,17 +253,7 @@ def _car_parts(b: WorldBuilder, pose: ArrayLike) -> None:
     )
     for i, (a, e, side) in enumerate(_polygon_sides(corners)):
         front_or_back = i in (0, 2)  # edges 0 (front) and 2 (back) are across the car
-        b.add_surface(
-            a,
-            e,
-            rcs_per_m=1.0,
-            spacing_m=0.08,
-            normal_side=side,
-            specular=20.0,
-            opaque=True,
-            roughness_m=0.01,
-            ghost_2r=front_or_back,
-        )
+        b.add_surface(a, e, replace(CAR_BODY, ghost_2r=front_or_back), normal_side=side)
     # Corners (dihedrals, lamps) and wheel arches are the brightest points of a car.
     b.add_points(corners * 0.97 + 0.03 * np.array([x, y]), 5.0, ghost_2r=False)
     wl = np.array([[1.4, -0.92], [1.4, 0.92], [-1.4, 0.92], [-1.4, -0.92]])

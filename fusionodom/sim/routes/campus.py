@@ -22,7 +22,9 @@ from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import ROUTE_SALT, Plan, TrafficSpec, tangent_length
 from fusionodom.sim.scenery import (
+    BUILDING_WALL,
     CAR_LENGTH_M,
+    GLASS_FRONT,
     add_building,
     add_car,
     add_fence,
@@ -256,12 +258,7 @@ def _campus_block(
                     rect = (rect - c) @ rot.T + c
                 if clear(rect, 8.0):
                     glass = r.uniform() < 0.4
-                    add_building(
-                        b,
-                        world(rect),
-                        mirror=0.2 if glass else 0.0,
-                        specular=25.0 if glass else 10.0,
-                    )
+                    add_building(b, world(rect), walls=GLASS_FRONT if glass else BUILDING_WALL)
             elif u < 0.85:
                 for _ in range(int(r.integers(3, 8))):
                     q = np.array([x0 + r.uniform(3, half - 3), y0 + r.uniform(3, half - 3)])

@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 from numpy.typing import NDArray
 
-from fusionodom.sim.builder import WorldBuilder
+from fusionodom.sim.builder import Surface, WorldBuilder
 from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.routes.assemble import assemble
 from fusionodom.sim.routes.options import RouteOptions
 from fusionodom.sim.routes.plan import RAMP_M, ROUTE_SALT, Plan
-from fusionodom.sim.scenery import add_building, add_car, add_pole, add_tree
+from fusionodom.sim.scenery import GLASS_FRONT, add_building, add_car, add_pole, add_tree
 from fusionodom.sim.world import Scene
 
 __all__ = ["WALL_SPEED_MPS", "build_wall", "wall_section"]
@@ -24,6 +26,10 @@ _POLE_OFFSET_M = 6.5
 _BAY_OFFSET_M = 10.5  # parked cars' centres
 _KERB_OFFSET_M = 4.8
 _FACADE_GAP_M = 9.0  # from the end of the U-turn to the facade
+#: The facade: a glass-and-concrete front, a multipath mirror.
+_FACADE = replace(GLASS_FRONT, specular=20.0)
+#: The lot's kerbs: faint, see-through, no specular lobe.
+_CAR_PARK_KERB = Surface(rcs_per_m=0.01, spacing_m=0.15, specular=0.0, opaque=False)
 
 
 def wall_section(plan: Plan, rng: np.random.Generator, length: float) -> None:
@@ -62,8 +68,7 @@ def wall_section(plan: Plan, rng: np.random.Generator, length: float) -> None:
                     [[xw, -16.0], [xw + 25.0, -16.0], [xw + 25.0, lane2 + 16.0], [xw, lane2 + 16.0]]
                 )
             ),
-            mirror=0.2,
-            specular=20.0,
+            walls=_FACADE,
         )
         for x in np.arange(-5.0, xw - 5.0, 20.0):
             add_pole(b, w([x, -_POLE_OFFSET_M])[0], rcs_m2=6.0)
@@ -78,16 +83,7 @@ def wall_section(plan: Plan, rng: np.random.Generator, length: float) -> None:
         # sampling them that way would change every wall log (docs/architecture.md).
         for y, side in ((-_KERB_OFFSET_M, 1), (lane2 + _KERB_OFFSET_M, -1)):
             a, e = w([-15.0, y])[0], w([xw - 2.0, y])[0]
-            b.add_surface(
-                a,
-                e,
-                rcs_per_m=0.01,
-                spacing_m=0.15,
-                normal_side=side,
-                specular=0.0,
-                opaque=False,
-                roughness_m=0.01,
-            )
+            b.add_surface(a, e, _CAR_PARK_KERB, normal_side=side)
         add_tree(b, w([-25.0, -14.0])[0], crown_radius_m=3.5)
         add_tree(b, w([-30.0, lane2 + 14.0])[0], crown_radius_m=3.0)
 
