@@ -109,4 +109,5 @@ def test_export_refuses_gaps_and_existing_files(tmp_path, capsys):
     assert main(["export", str(odo), "--format", "kitti", "--out", str(out), "--force"]) == 0
     assert len(out.read_text().splitlines()) == 6
     assert main(["run", str(tmp_path), "--out", str(tmp_path / "o"), "--export", "ply"]) == 2
-    assert "unknown format(s) ['ply']" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "--export format must be one of: tum, kitti, oxford (got 'ply')" in err

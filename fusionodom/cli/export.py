@@ -6,7 +6,8 @@ import argparse
 from collections.abc import Sequence
 from pathlib import Path
 
-from fusionodom.errors import ConfigError, OutputExistsError
+from fusionodom.errors import ConfigError, OutputExistsError, check_choice
+from fusionodom.io.atomic import atomic_path
 from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES, write_kitti, write_tum
 from fusionodom.pipeline import Trajectory
 
@@ -18,23 +19,19 @@ def parse_exports(text: str | None) -> tuple[str, ...]:
     if text is None:
         return ()
     names = tuple(dict.fromkeys(t.strip() for t in text.split(",") if t.strip()))
-    bad = [n for n in names if n not in EXPORT_FORMATS]
-    if bad or not names:
-        raise ConfigError(
-            f"--export: unknown format(s) {bad or [text]}; choose from {', '.join(EXPORT_FORMATS)}"
-        )
+    for name in names or (text,):
+        check_choice("--export format", name, EXPORT_FORMATS)
     return names
 
 
 def export_trajectory(trajectory: Trajectory, fmt: str, path: str | Path) -> Path:
     """Write ``trajectory`` as ``fmt`` (absolute poses for TUM/KITTI, relative for Oxford)."""
+    check_choice("export format", fmt, EXPORT_FORMATS)
     if fmt == "tum":
         return write_tum(path, trajectory.timestamps, trajectory.poses)
     if fmt == "kitti":
         return write_kitti(path, trajectory.poses)
-    if fmt == "oxford":
-        return trajectory.to_csv(path)
-    raise ConfigError(f"unknown export format {fmt!r}; choose from {', '.join(EXPORT_FORMATS)}")
+    return trajectory.to_csv(path)
 
 
 def write_exports(out_dir: Path, trajectory: Trajectory, formats: Sequence[str]) -> list[Path]:
@@ -75,16 +72,10 @@ def _run(args: argparse.Namespace) -> int:
     if not out.parent.is_dir():
         raise ConfigError(f"--out {out}: the directory {out.parent} does not exist")
     traj = Trajectory.from_csv(args.odometry)
-    # Written beside the target and renamed, so an interrupted export leaves no half file.
-    tmp = out.with_name(f".{out.name}.partial")
-    try:
-        export_trajectory(traj, args.format, tmp)
-        tmp.replace(out)
+    try:  # written beside the target and renamed: an interrupted export leaves no half file
+        with atomic_path(out) as tmp:
+            export_trajectory(traj, args.format, tmp)
     except OSError as exc:
-        tmp.unlink(missing_ok=True)
         raise ConfigError(f"--out {out}: cannot write ({exc.strerror})") from exc
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     print(f"wrote {len(traj)} poses ({traj.path_length_m:.1f} m path) as {args.format} to {out}")
     return 0

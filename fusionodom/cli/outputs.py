@@ -1,6 +1,6 @@
 """Output directories that are checked before the work and replaced whole after it.
 
-:class:`AtomicOutputDir` is how ``fusionodom run`` writes ``--out``:
+:func:`atomic_output_dir` is how ``fusionodom run`` writes ``--out``:
 
 * **before the first scan**, the path is checked: not an existing file, not under a
   file, writable, and (without ``--force``) not holding an earlier run; a directory
@@ -11,6 +11,11 @@
 * everything is written into a fresh temporary directory beside ``OUT`` and renamed
   into place at the end; the previous output is removed only then. An interrupted
   run leaves the previous output untouched (or none), never a mix of two runs.
+
+It is :func:`fusionodom.io.atomic.atomic_path` for a directory (check, lock, and the
+swap of an old directory for the new one added). A :class:`fusionodom.io.LogWriter`
+is a different kind of writer: a simulated log is written in place, scan by scan
+(other files in the directory are kept), and marked incomplete until it closes.
 """
 
 from __future__ import annotations
@@ -18,13 +23,13 @@ from __future__ import annotations
 import os
 import shutil
 import tempfile
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
+from contextlib import AbstractContextManager, contextmanager
 from pathlib import Path
-from types import TracebackType
 
 from fusionodom.errors import ConfigError, OutputExistsError
 
-__all__ = ["AtomicOutputDir", "check_output_dir"]
+__all__ = ["atomic_output_dir", "check_output_dir"]
 
 
 def _nearest_existing(path: Path) -> Path:
@@ -95,12 +100,22 @@ def _pid_alive(pid: int) -> bool:
     return True
 
 
-class AtomicOutputDir:
-    """A temporary directory beside ``out`` that replaces ``out`` on success.
+def atomic_output_dir(
+    out: str | Path,
+    *,
+    owned: Iterable[str],
+    force: bool = False,
+    marker: str | None = None,
+) -> AbstractContextManager[Path]:
+    """Check ``out`` now; the returned context manager writes it whole or not at all.
 
-    Use as a context manager; it yields the temporary directory to write into::
+    The check (:func:`check_output_dir`) runs at the call, before any work; the
+    context manager yields a temporary directory beside ``out`` and, when its block
+    ends without an error, puts it in place of ``out``::
 
-        with AtomicOutputDir(out, owned=OUTPUT_FILES, force=args.force) as tmp:
+        output = atomic_output_dir(out, owned=OUTPUT_FILES, force=args.force)
+        ...  # the long run
+        with output as tmp:
             write_everything(tmp)
         # out now holds exactly what was written into tmp
 
@@ -109,81 +124,69 @@ class AtomicOutputDir:
         owned: names of the files a run writes (see :func:`check_output_dir`).
         force: allow replacing an earlier run's output.
         marker: see :func:`check_output_dir`.
+
+    Raises:
+        ConfigError: see :func:`check_output_dir`.
+        OutputExistsError: see :func:`check_output_dir`; on entering, also while
+            another run holds the lock.
     """
+    out, owned = Path(out), tuple(owned)
+    check_output_dir(out, owned, force=force, marker=marker)
+    return _written_whole(out, owned, force, marker)
 
-    def __init__(
-        self,
-        out: str | Path,
-        *,
-        owned: Iterable[str],
-        force: bool = False,
-        marker: str | None = None,
-    ) -> None:
-        self.out = Path(out)
-        self.owned = tuple(owned)
-        self.force = force
-        self.marker = marker
-        check_output_dir(self.out, self.owned, force=force, marker=marker)
-        self.lock = self.out.with_name(self.out.name + ".lock")
-        self.tmp: Path | None = None
 
-    def _acquire(self) -> None:
-        self.out.parent.mkdir(parents=True, exist_ok=True)
-        for _ in range(2):
-            try:
-                fd = os.open(self.lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            except FileExistsError:
-                try:
-                    pid = int(self.lock.read_text().split()[0])
-                except (OSError, ValueError, IndexError):
-                    pid = -1
-                if pid > 0 and not _pid_alive(pid):
-                    self.lock.unlink(missing_ok=True)  # left by a process that died
-                    continue
-                raise OutputExistsError(
-                    f"another run is writing {self.out} (lock file {self.lock}, process "
-                    f"{pid if pid > 0 else 'unknown'}); wait for it, or delete the lock file "
-                    "if no run is going on"
-                ) from None
-            with os.fdopen(fd, "w") as fh:
-                fh.write(f"{os.getpid()}\n")
-            return
-        raise OutputExistsError(f"could not take the lock {self.lock}")  # pragma: no cover
-
-    def __enter__(self) -> Path:
-        self._acquire()
+@contextmanager
+def _written_whole(
+    out: Path, owned: tuple[str, ...], force: bool, marker: str | None
+) -> Iterator[Path]:
+    with _locked(out):
+        # Re-check under the lock: another run may have finished in between.
+        check_output_dir(out, owned, force=force, marker=marker)
+        tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.partial-", dir=out.parent))
+        umask = os.umask(0)
+        os.umask(umask)
+        tmp.chmod(0o777 & ~umask)  # mkdtemp's 0700 would outlive the rename
         try:
-            # Re-check under the lock: another run may have finished in between.
-            check_output_dir(self.out, self.owned, force=self.force, marker=self.marker)
-            self.tmp = Path(
-                tempfile.mkdtemp(prefix=f".{self.out.name}.partial-", dir=self.out.parent)
-            )
-            umask = os.umask(0)
-            os.umask(umask)
-            self.tmp.chmod(0o777 & ~umask)  # mkdtemp's 0700 would outlive the rename
+            yield tmp
         except BaseException:
-            self.lock.unlink(missing_ok=True)
+            shutil.rmtree(tmp, ignore_errors=True)
             raise
-        return self.tmp
+        old = None
+        if out.exists():
+            old = Path(tempfile.mkdtemp(prefix=f".{out.name}.old-", dir=out.parent))
+            os.replace(out, old / "out")
+        os.replace(tmp, out)
+        if old is not None:
+            shutil.rmtree(old, ignore_errors=True)
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        tb: TracebackType | None,
-    ) -> None:
-        if self.tmp is None:  # __enter__ failed before creating it
-            return
+
+@contextmanager
+def _locked(out: Path) -> Iterator[None]:
+    """Hold the lock file ``OUT.lock`` (taken over from a process that died)."""
+    lock = out.with_name(out.name + ".lock")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    for _ in range(2):
         try:
-            if exc_type is not None:
-                shutil.rmtree(self.tmp, ignore_errors=True)
-                return
-            old = None
-            if self.out.exists():
-                old = Path(tempfile.mkdtemp(prefix=f".{self.out.name}.old-", dir=self.out.parent))
-                os.replace(self.out, old / "out")
-            os.replace(self.tmp, self.out)
-            if old is not None:
-                shutil.rmtree(old, ignore_errors=True)
-        finally:
-            self.lock.unlink(missing_ok=True)
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+        except FileExistsError:
+            try:
+                pid = int(lock.read_text().split()[0])
+            except (OSError, ValueError, IndexError):
+                pid = -1
+            if pid > 0 and not _pid_alive(pid):
+                lock.unlink(missing_ok=True)  # left by a process that died
+                continue
+            raise OutputExistsError(
+                f"another run is writing {out} (lock file {lock}, process "
+                f"{pid if pid > 0 else 'unknown'}); wait for it, or delete the lock file "
+                "if no run is going on"
+            ) from None
+        with os.fdopen(fd, "w") as fh:
+            fh.write(f"{os.getpid()}\n")
+        break
+    else:  # pragma: no cover
+        raise OutputExistsError(f"could not take the lock {lock}")
+    try:
+        yield
+    finally:
+        lock.unlink(missing_ok=True)

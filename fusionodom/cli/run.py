@@ -22,7 +22,7 @@ from fusionodom.cli.options import (
     add_strict_option,
     positive_int,
 )
-from fusionodom.cli.outputs import AtomicOutputDir
+from fusionodom.cli.outputs import atomic_output_dir
 from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
 from fusionodom.io.trajectory_formats import EXPORT_FORMATS, EXPORT_SUFFIXES
@@ -172,7 +172,7 @@ def _run(args: argparse.Namespace) -> int:
     exports = parse_exports(args.export)
     owned = (*OUTPUT_FILES, *(EXPORT_SUFFIXES[f] for f in EXPORT_FORMATS))
     # Everything that can be refused is refused before the first scan is read.
-    output = AtomicOutputDir(args.out, owned=owned, force=args.force, marker="run.json")
+    output = atomic_output_dir(args.out, owned=owned, force=args.force, marker="run.json")
     cfg = build_config(args)
     dataset = args.dataset if args.dataset is not None else cfg.dataset
     log = RadarLog(args.log_dir, dataset=dataset, skip_bad_gt=args.skip_bad_gt)
