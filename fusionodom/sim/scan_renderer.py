@@ -50,6 +50,8 @@ _TWO_PI = 2.0 * np.pi
 _SPECULAR_SIGMA = np.radians(2.5)
 #: A face within this angle of square to the line of sight can return a 2r ghost.
 _GHOST_2R_COS = float(np.cos(np.radians(6.0)))
+#: Flat indices into the ``(A, nfft)`` bin field, and the real and imaginary parts added.
+_Deposit = tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]
 
 
 class ScanRenderer:
@@ -95,7 +97,7 @@ class ScanRenderer:
         cand, occ = gather(scene, model, geo, rng)
         n = len(cand.sc)
 
-        deposits: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]] = []
+        deposits: list[_Deposit] = []
         if n:
             j0 = assign_rows(cand.approx_xy, model, geo)
             keep, p0, ghost = _scatterer_power(cand, j0, model, geo, occ)
@@ -112,7 +114,7 @@ class ScanRenderer:
             if groups:
                 pi = np.concatenate([g[0] for g in groups])
                 pj = np.concatenate([g[1] for g in groups])
-                _pairs(cand, pi, pj, p0, ghost, model, geo, deposits)
+                deposits = _pairs(cand, pi, pj, p0, ghost, model, geo)
 
         # Noise and clutter first (they overwrite the buffer), then leakage and returns.
         field = out if out is not None else np.empty((a, model.nfft), np.complex64)
@@ -261,9 +263,8 @@ def _pairs(
     ghost: NDArray[np.bool_],
     model: SensorModel,
     geo: ScanGeometry,
-    out: list[tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]],
-) -> None:
-    """Evaluate (scatterer, row) pairs at the row's own time; append bin deposits.
+) -> list[_Deposit]:
+    """Evaluate (scatterer, row) pairs at the row's own time: their bin deposits.
 
     Range, bearing and closing speed use the exact sensor pose and velocity of the
     row's timestamp (and the agent's pose then), through :func:`_sight`; the rest
@@ -287,13 +288,13 @@ def _pairs(
     u = (vx * dx + vy * dy) / r
     keep = np.flatnonzero(power > 1e-3)  # 30 dB below the noise: invisible even summed
     if keep.size == 0:
-        return
+        return []
     amp = np.sqrt(power[keep])
     r_k, u_k, rows = r[keep], u[keep], pj[keep]
     shift = model.chirp[rows].astype(np.float32) * np.float32(cfg.doppler_beta_s)
     phase = np.float32(4.0 * np.pi / cfg.wavelength_m) * r_k
     phase += cand.sc.phase[pi[keep]]
-    out.append(_deposit(rows, r_k + shift * u_k, amp, phase, model))
+    out = [_deposit(rows, r_k + shift * u_k, amp, phase, model)]
     # Double bounce via the ego vehicle: twice the range, twice the closing speed.
     g2 = np.flatnonzero(ghost[pi[keep]])
     if g2.size:
@@ -302,6 +303,7 @@ def _pairs(
         out.append(
             _deposit(rows[g2], 2.0 * (r_k[g2] + shift[g2] * u_k[g2]), amp2, 2.0 * phase[g2], model)
         )
+    return out
 
 
 def _deposit(
@@ -310,7 +312,7 @@ def _deposit(
     amp: NDArray[np.float32],
     phase: NDArray[np.float32],
     model: SensorModel,
-) -> tuple[NDArray[np.int32], NDArray[np.float32], NDArray[np.float32]]:
+) -> _Deposit:
     """Split complex amplitudes between the two nearest bins (linear interpolation).
 
     Returns flat indices into the ``(A, nfft)`` field and the real / imaginary weights.
