@@ -100,10 +100,10 @@ class ScanRenderer:
         deposits: list[_Deposit] = []
         if n:
             j0 = assign_rows(cand.approx_xy, model, geo)
-            keep, p0, ghost = _scatterer_power(cand, j0, model, geo, occ)
-            ii = np.flatnonzero(keep)
+            bore = _scatterer_power(cand, j0, model, geo, occ)
+            ii = np.flatnonzero(bore.keep)
             # Each scatterer in as many rows as its power keeps it visible (exact bound).
-            width = model.rows_needed(p0[ii])
+            width = model.rows_needed(bore.power[ii])
             groups = []
             for w in np.unique(width):
                 sel = ii[width == w]
@@ -114,7 +114,7 @@ class ScanRenderer:
             if groups:
                 pi = np.concatenate([g[0] for g in groups])
                 pj = np.concatenate([g[1] for g in groups])
-                deposits = _pairs(cand, pi, pj, p0, ghost, model, geo)
+                deposits = _pairs(cand, pi, pj, bore, model, geo)
 
         # Noise and clutter first (they overwrite the buffer), then leakage and returns.
         field = out if out is not None else np.empty((a, model.nfft), np.complex64)
@@ -201,13 +201,31 @@ def _sight(
     return _Sight(dx=dx, dy=dy, r=r, moving=moving, rx=rx, ry=ry)
 
 
+@dataclass(frozen=True, eq=False)
+class _Boresight:
+    """What each candidate scatterer returns on boresight, at the row that sweeps it.
+
+    Attributes:
+        keep: ``(N,)`` whether it can show above the noise at all (visible and
+            ≥ −30 dB).
+        power: ``(N,)`` its boresight power (noise units, float32).
+        ghost: ``(N,)`` whether it also returns a double-bounce ghost via the ego
+            vehicle (a flat metal face within 6° of square to the line of sight and
+            within ``ghost_2r_max_range_m``).
+    """
+
+    keep: NDArray[np.bool_]
+    power: NDArray[np.float32]
+    ghost: NDArray[np.bool_]
+
+
 def _scatterer_power(
     cand: Candidates,
     j0: NDArray[np.intp],
     model: SensorModel,
     geo: ScanGeometry,
     occ: OcclusionBuffer,
-) -> tuple[NDArray[np.bool_], NDArray[np.float32], NDArray[np.bool_]]:
+) -> _Boresight:
     """Boresight power of every scatterer at the row that sweeps across it.
 
     Visibility, foliage transmission and the incidence law depend on the line of
@@ -215,12 +233,6 @@ def _scatterer_power(
     (a few rows, ~2 ms), so they are evaluated once, at row ``j0``. The incidence law
     is ``cos²θ + k_s exp(−(1 − cos θ) / σ_s²)``, whose specular lobe is the Gaussian
     ``exp(−θ² / 2σ_s²)`` to second order in the small angles where it matters.
-
-    Returns:
-        ``(keep, power, ghost)``: whether the scatterer can show above the noise at all
-        (visible and ≥ −30 dB), its boresight power (noise units), and whether it also
-        returns a double-bounce ghost via the ego vehicle (a flat metal face within 6°
-        of square to the line of sight and within ``ghost_2r_max_range_m``).
     """
     cfg = model.config
     sc = cand.sc
@@ -252,15 +264,14 @@ def _scatterer_power(
     keep = vis & (power > 1e-3) & (r <= cfg.max_range_m + 1.0)
     # A double bounce via the ego car needs the face square to the line of sight.
     ghost = sc.ghost_2r & (cos_inc >= _GHOST_2R_COS) & (r <= cfg.ghost_2r_max_range_m)
-    return keep, power.astype(np.float32), ghost
+    return _Boresight(keep=keep, power=power.astype(np.float32), ghost=ghost)
 
 
 def _pairs(
     cand: Candidates,
     pi: NDArray[np.intp],
     pj: NDArray[np.intp],
-    p0: NDArray[np.float32],
-    ghost: NDArray[np.bool_],
+    bore: _Boresight,
     model: SensorModel,
     geo: ScanGeometry,
 ) -> list[_Deposit]:
@@ -276,7 +287,7 @@ def _pairs(
     row_dir = (geo.poses[:, 2] + model.azimuths).astype(np.float32)
     dtheta = np.arctan2(dy, dx) - row_dir[pj]
     dtheta = np.mod(dtheta + np.float32(np.pi), np.float32(_TWO_PI)) - np.float32(np.pi)
-    power = p0[pi] * model.beam_gain(dtheta)
+    power = bore.power[pi] * model.beam_gain(dtheta)
     # Closing speed u = (v_sensor − v_target) · e, e = (dx, dy) / r.
     sv = geo.velocity.astype(np.float32)[pj]
     vx, vy = sv[:, 0], sv[:, 1]
@@ -296,7 +307,7 @@ def _pairs(
     phase += cand.sc.phase[pi[keep]]
     out = [_deposit(rows, r_k + shift * u_k, amp, phase, model)]
     # Double bounce via the ego vehicle: twice the range, twice the closing speed.
-    g2 = np.flatnonzero(ghost[pi[keep]])
+    g2 = np.flatnonzero(bore.ghost[pi[keep]])
     if g2.size:
         # The extra bounce off the ego car spreads as σ_ego / 4πr²: −22 dB at 10 m.
         amp2 = amp[g2] * (np.float32(10 ** (cfg.ghost_2r_db / 20.0) * 10.0) / r_k[g2])
