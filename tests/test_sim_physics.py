@@ -13,7 +13,7 @@ import pytest
 
 from fusionodom.radar.zigzag import pair_shifts
 from fusionodom.sim import Scene, SensorConfig, simulate
-from fusionodom.sim.builder import Surface, WorldBuilder
+from fusionodom.sim.builder import Leaves, Surface, WorldBuilder
 from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion
 from fusionodom.sim.scenery import car_body
 from fusionodom.sim.world import Agent, ClutterZone
@@ -290,7 +290,7 @@ def test_vegetation_decorrelates_between_scans_but_walls_do_not():
                 [10 * np.cos(a1), 10 * np.sin(a1)],
             ]
         )
-        b.add_polygon_foliage(piece, density_per_m2=25.0, rcs_m2=0.01)
+        b.add_polygon_foliage(piece, Leaves(density_per_m2=25.0, rcs_m2=0.01))
     b.add_surface([-12.0, -6.0], [-12.0, 6.0], Surface(rcs_per_m=0.3, specular=0.0), facing=[0, 0])
     ego = straight_ego(0.0)
     scene = Scene(name="veg", world=b.build(), ego=ego, clutter=QUIET, duration_s=0.5)

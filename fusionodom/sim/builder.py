@@ -17,7 +17,7 @@ from fusionodom.sim.scatterers import (
 )
 from fusionodom.sim.world import World
 
-__all__ = ["Surface", "WorldBuilder", "mirror_ghosts"]
+__all__ = ["Leaves", "Surface", "WorldBuilder", "mirror_ghosts"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,6 +46,19 @@ class Surface:
     two_sided: bool = False
     mirror: float = 0.0
     ghost_2r: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class Leaves:
+    """Foliage scatterers, drawn afresh every scan: what :meth:`WorldBuilder.add_leaves` adds.
+
+    Attributes:
+        density_per_m2: mean number of scatterers per square metre.
+        rcs_m2: mean RCS of one scatterer (m²).
+    """
+
+    density_per_m2: float
+    rcs_m2: float
 
 
 def mirror_ghosts(
@@ -261,13 +274,12 @@ class WorldBuilder:
         nrm[flip] *= -1
         self._fe.append((p0, p1, nrm))
 
-    def add_leaves(self, vertices: ArrayLike, *, density_per_m2: float, rcs_m2: float) -> None:
+    def add_leaves(self, vertices: ArrayLike, leaves: Leaves) -> None:
         """Leaf scatterers in a convex polygon, drawn afresh every scan.
 
         Args:
             vertices: ``(K, 2)`` corners in order (world, m).
-            density_per_m2: mean number of scatterers per square metre.
-            rcs_m2: mean RCS of one scatterer (m²).
+            leaves: their density and RCS.
         """
         v = np.asarray(vertices, dtype=np.float64)
         if v.ndim != 2 or v.shape[0] < 3:
@@ -275,15 +287,13 @@ class WorldBuilder:
         k = v.shape[0] - 2
         tri = np.stack([np.repeat(v[:1], k, axis=0), v[1:-1], v[2:]], axis=1)  # a fan
         self._tri.append(tri)
-        self._tri_density.append(np.full(k, float(density_per_m2)))
-        self._tri_rcs.append(np.full(k, float(rcs_m2)))
+        self._tri_density.append(np.full(k, float(leaves.density_per_m2)))
+        self._tri_rcs.append(np.full(k, float(leaves.rcs_m2)))
 
-    def add_polygon_foliage(
-        self, vertices: ArrayLike, *, density_per_m2: float, rcs_m2: float
-    ) -> None:
+    def add_polygon_foliage(self, vertices: ArrayLike, leaves: Leaves) -> None:
         """A convex foliage volume (a tree crown) that attenuates and scatters throughout."""
         self.add_foliage_volume(vertices)
-        self.add_leaves(vertices, density_per_m2=density_per_m2, rcs_m2=rcs_m2)
+        self.add_leaves(vertices, leaves)
 
     # ------------------------------------------------------------------ freezing
     def scatterers(self) -> Scatterers:

@@ -26,15 +26,17 @@ from dataclasses import replace
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.sim.builder import Surface, WorldBuilder
+from fusionodom.sim.builder import Leaves, Surface, WorldBuilder
 from fusionodom.sim.motion import RoadPath
 from fusionodom.sim.scatterers import Scatterers, Segments
 
 __all__ = [
     "BUILDING_WALL",
     "CAR_BODY",
+    "CROWN_LEAVES",
     "FENCE_MESH",
     "GLASS_FRONT",
+    "HEDGE_LEAVES",
     "add_building",
     "add_car",
     "add_fence",
@@ -61,6 +63,10 @@ FENCE_MESH = Surface(
 )
 #: A car's metal sides (the front and back also give 2r ghosts: see :func:`car_body`).
 CAR_BODY = Surface(rcs_per_m=1.0, spacing_m=0.08, specular=20.0, roughness_m=0.01)
+#: A free-standing tree's crown.
+CROWN_LEAVES = Leaves(density_per_m2=20.0, rcs_m2=0.01)
+#: A hedge's outer skin (or a wall of trees).
+HEDGE_LEAVES = Leaves(density_per_m2=25.0, rcs_m2=0.01)
 
 
 def _polygon_sides(
@@ -114,8 +120,7 @@ def add_tree(
     *,
     crown_radius_m: float = 3.0,
     trunk_rcs_m2: float = 3.0,
-    density_per_m2: float = 20.0,
-    leaf_rcs_m2: float = 0.01,
+    leaves: Leaves = CROWN_LEAVES,
 ) -> None:
     """A free-standing tree: an opaque trunk and a foliage crown around it."""
     c = np.asarray(xy, dtype=np.float64)
@@ -127,7 +132,7 @@ def add_tree(
     ang = np.linspace(0.0, 2 * np.pi, 12, endpoint=False) + b.rng.uniform(0, 2 * np.pi)
     rad = crown_radius_m * b.rng.uniform(0.85, 1.0, ang.size)
     poly = c + np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=1)
-    b.add_polygon_foliage(poly, density_per_m2=density_per_m2, rcs_m2=leaf_rcs_m2)
+    b.add_polygon_foliage(poly, leaves)
 
 
 def add_hedge(
@@ -138,8 +143,7 @@ def add_hedge(
     *,
     face_offset_m: float,
     depth_m: float,
-    density_per_m2: float = 25.0,
-    leaf_rcs_m2: float = 0.01,
+    leaves: Leaves = HEDGE_LEAVES,
     skin_m: float = 2.5,
     piece_m: float = 10.0,
 ) -> None:
@@ -172,7 +176,7 @@ def add_hedge(
             )
 
         b.add_foliage_volume(quad(d_in, d_out))
-        b.add_leaves(quad(d_in, d_skin), density_per_m2=density_per_m2, rcs_m2=leaf_rcs_m2)
+        b.add_leaves(quad(d_in, d_skin), leaves)
 
 
 def add_kerb(
