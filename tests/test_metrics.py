@@ -283,3 +283,16 @@ def test_matches_evo_rpe_all_pairs_in_metres():
 def test_relative_poses_roundtrip_used_by_evaluate_trajectory():
     gt_rel, _ = real_looking(50, seed=0)
     np.testing.assert_allclose(relative_poses(integrate(gt_rel)), gt_rel, atol=1e-12)
+
+
+def test_package_names_are_the_functions_not_the_modules_named_like_them():
+    # metrics.frame_errors / metrics.calibration are functions in modules of the same
+    # name; a lazy export table would let the submodule shadow them once imported.
+    import importlib
+    import sys
+
+    import fusionodom.metrics as m
+
+    for name in ("frame_errors", "calibration"):
+        importlib.import_module(f"fusionodom.metrics.{name}")
+        assert getattr(m, name) is getattr(sys.modules[f"fusionodom.metrics.{name}"], name)
