@@ -61,3 +61,14 @@ def test_scale_and_correction_fits_against_known_lines():
     fix = linear_correction(0.98 * v - 0.1, v)
     assert fix.slope == pytest.approx(1 / 0.98, rel=1e-9)
     assert fix.intercept == pytest.approx(0.1 / 0.98, rel=1e-9)
+
+
+@pytest.mark.parametrize("bad", ["0", "-3", "many"])
+def test_max_scans_must_be_a_positive_integer_before_any_work(tmp_path, capsys, bad):
+    # The same --max-scans as `fusionodom run` (cli.options): refused by the parser.
+    with pytest.raises(SystemExit) as exc:
+        main(["calibrate", str(tmp_path / "no_log"), "--out", str(tmp_path / "c.json"),
+              "--max-scans", bad])
+    assert exc.value.code == 2
+    assert "--max-scans: must be a positive integer" in capsys.readouterr().err
+    assert not (tmp_path / "c.json").exists()

@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 from tqdm.auto import tqdm
 
-from fusionodom.cli.options import add_progress_option
+from fusionodom.cli.options import add_max_scans_option, add_progress_option
 from fusionodom.errors import ConfigError, OutputExistsError
 from fusionodom.estimators.doppler import (
     DopplerConfig,
@@ -65,13 +65,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         metavar="M_S",
         help="use scans whose true forward speed exceeds this (default 1 m/s)",
     )
-    p.add_argument(
-        "--max-scans",
-        type=int,
-        default=None,
-        metavar="N",
-        help="use only the first N scans (default: all)",
-    )
+    add_max_scans_option(p)
     p.add_argument("--force", action="store_true", help="overwrite existing output files")
     add_progress_option(p)
     p.set_defaults(func=_run)

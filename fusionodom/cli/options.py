@@ -6,6 +6,7 @@ import argparse
 
 __all__ = [
     "add_step_option",
+    "add_max_scans_option",
     "add_progress_option",
     "add_dataset_option",
     "add_strict_option",
@@ -36,6 +37,17 @@ def add_step_option(p: argparse.ArgumentParser) -> None:
         metavar="K",
         help="KITTI metric: start a segment every K frames (default 1, as Masking-by-Moving; "
         "the KITTI devkit uses 10, pyboreas 4 for radar)",
+    )
+
+
+def add_max_scans_option(p: argparse.ArgumentParser) -> None:
+    """``--max-scans N``: only the first N scans of the log (checked before any work)."""
+    p.add_argument(
+        "--max-scans",
+        type=positive_int,
+        default=None,
+        metavar="N",
+        help="process only the first N scans (default: all)",
     )
 
 

@@ -17,10 +17,10 @@ from fusionodom.cli.degraded import (
 from fusionodom.cli.export import parse_exports, write_exports
 from fusionodom.cli.options import (
     add_dataset_option,
+    add_max_scans_option,
     add_progress_option,
     add_step_option,
     add_strict_option,
-    positive_int,
 )
 from fusionodom.cli.outputs import atomic_output_dir
 from fusionodom.errors import ConfigError
@@ -92,13 +92,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
         "KEY may be dotted for a nested setting: doppler:fit.seed=1, "
         "correlative:matcher.max_translation_m=6, fuser:tau_s=0.5 (default: none)",
     )
-    p.add_argument(
-        "--max-scans",
-        type=positive_int,
-        default=None,
-        metavar="N",
-        help="process only the first N scans (default: all)",
-    )
+    add_max_scans_option(p)
     add_step_option(p)
     add_dataset_option(p)
     p.add_argument(
