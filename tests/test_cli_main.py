@@ -44,3 +44,21 @@ def test_one_command_parser_is_full_and_the_rest_are_listed():
     args = parser.parse_args(["info", "some/log", "--json"])
     assert args.json is True and callable(args.func)
     assert _help_lines(parser) == _help_lines(build_parser())
+
+
+def test_every_command_with_progress_bars_takes_no_progress():
+    # One name for one option: --no-progress everywhere; simulate and make-splits
+    # still take their first name, --quiet.
+    base = {
+        "simulate": ["simulate", "--route", "wall", "--duration", "1", "--out", "x"],
+        "make-splits": ["make-splits", "--out", "x"],
+        "run": ["run", "log", "--out", "x"],
+        "calibrate": ["calibrate", "log", "--out", "x.json"],
+        "demo": ["demo"],
+    }
+    for name, argv in base.items():
+        parser = build_parser(name)
+        assert parser.parse_args(argv).no_progress is False, name
+        assert parser.parse_args([*argv, "--no-progress"]).no_progress is True, name
+    for name in ("simulate", "make-splits"):
+        assert build_parser(name).parse_args([*base[name], "--quiet"]).no_progress is True

@@ -51,9 +51,16 @@ def add_max_scans_option(p: argparse.ArgumentParser) -> None:
     )
 
 
-def add_progress_option(p: argparse.ArgumentParser) -> None:
-    """``--no-progress``: hide progress bars."""
-    p.add_argument("--no-progress", action="store_true", help="hide progress bars")
+def add_progress_option(p: argparse.ArgumentParser, *, quiet_alias: bool = False) -> None:
+    """``--no-progress``: hide progress bars (``args.no_progress``).
+
+    Args:
+        p: the subcommand's parser.
+        quiet_alias: also accept ``--quiet``, the name ``simulate`` and ``make-splits``
+            gave it first.
+    """
+    names = ("--no-progress", "--quiet") if quiet_alias else ("--no-progress",)
+    p.add_argument(*names, dest="no_progress", action="store_true", help="hide progress bars")
 
 
 def add_dataset_option(p: argparse.ArgumentParser) -> None:

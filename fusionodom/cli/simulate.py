@@ -9,7 +9,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from fusionodom.cli.fields import FieldOption, add_field_options, field_values
-from fusionodom.cli.options import add_executor_options, executor_from_args
+from fusionodom.cli.options import add_executor_options, add_progress_option, executor_from_args
 from fusionodom.sim import (
     ROUTE_DESCRIPTIONS,
     RouteOptions,
@@ -101,7 +101,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     )
     p.add_argument("--no-chase-car", action="store_true", help="leave out the chase car")
     add_field_options(p, RouteOptions, _ROUTE_OPTIONS)
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress_option(p, quiet_alias=True)
     add_sensor_arguments(p)
     add_executor_options(p)
     p.set_defaults(func=_run)
@@ -119,7 +119,8 @@ def _run(args: argparse.Namespace) -> int:
     def progress(done: int, total: int) -> None:
         # The bar starts with the first scan: bad arguments fail before it appears.
         if not bar:
-            bar.append(tqdm(total=total, unit="scan", desc=f"simulate {route}", disable=args.quiet))
+            desc = f"simulate {route}"
+            bar.append(tqdm(total=total, unit="scan", desc=desc, disable=args.no_progress))
         bar[0].update(done - bar[0].n)
 
     try:
@@ -153,7 +154,7 @@ def _run_many(
         (r, s, args.duration, Path(args.out) / f"{r}_s{s}") for r in routes for s in args.seed
     ]
     calls = simulate_calls(logs, sensor, force=args.force, options=dataclasses.asdict(options))
-    results = executor_from_args(args, progress=not args.quiet).map(calls, desc="simulate")
+    results = executor_from_args(args, progress=not args.no_progress).map(calls, desc="simulate")
     for (r, s, _, path), res in zip(logs, results, strict=True):
         print(f"wrote {res['scans']} scans ({res['distance_m']:.0f} m driven) of route {r} "
               f"(seed {s}) to {path}")

@@ -8,7 +8,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from fusionodom.cli.fields import FieldOption, add_field_options, field_help, field_values
-from fusionodom.cli.options import add_executor_options, executor_from_args
+from fusionodom.cli.options import add_executor_options, add_progress_option, executor_from_args
 from fusionodom.cli.simulate import add_sensor_arguments, sensor_from_args
 from fusionodom.errors import ConfigError
 from fusionodom.sim import num_scans
@@ -57,7 +57,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="replace logs that already exist")
     p.add_argument("--resume", action="store_true", help="keep logs that are already complete")
     p.add_argument("--dry-run", action="store_true", help="print the plan, write nothing")
-    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_progress_option(p, quiet_alias=True)
     add_sensor_arguments(p)
     add_executor_options(p)
     p.set_defaults(func=_run)
@@ -96,12 +96,12 @@ def _run(args: argparse.Namespace) -> int:
         print(f"{len(plan)} logs, {total} scans of {sensor.num_azimuths} x {sensor.num_bins}")
         return 0
     done_before = {}
-    executor = executor_from_args(args, progress=not args.quiet)
+    executor = executor_from_args(args, progress=not args.no_progress)
     parallel = executor.uses_ray and (
         lambda todo: _write_many(executor, todo, sensor, force=args.force or args.resume)
     )
     with tqdm(
-        total=total, unit="scan", desc="make-splits", disable=args.quiet or bool(parallel)
+        total=total, unit="scan", desc="make-splits", disable=args.no_progress or bool(parallel)
     ) as bar:
 
         def progress(item, done: int, _n: int) -> None:
