@@ -61,6 +61,15 @@ VARIANTS: dict[str, dict] = {
         deskew=DeskewSettings(refine_min_yaw_rate_deg_s=1.0)
     ),
     "default, 2 row-search iterations": dict(deskew=DeskewSettings(iterations=2)),
+    "default, one-scan lookahead (each scan de-skewed with its own sweep's twist)": dict(
+        deskew=DeskewSettings(lookahead=1)
+    ),
+    "default, lookahead, always refine the preview": dict(
+        deskew=DeskewSettings(lookahead=1, refine_min_yaw_rate_deg_s=0.0)
+    ),
+    "default, lookahead, preview without refine": dict(
+        deskew=DeskewSettings(lookahead=1, refine=False)
+    ),
 }
 
 
@@ -98,10 +107,16 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
     cpu: dict[str, list] = {n: [] for n in names}
     for k in tqdm(range(1, len(items)), desc="pairs", leave=False):
         prev, cur = items[k - 1].scan, items[k].scan
+        # The next scan, as log replay passes it to an estimator with lookahead (the
+        # last pair gets none: its estimate is the causal one).
+        nxt = items[k + 1].scan if k + 1 < len(items) else None
         rel = items[k].truth.relative
         for n in names:
             t0, c0 = time.perf_counter(), time.process_time()
-            e = ests[n].estimate(prev, cur)
+            if ests[n].lookahead:
+                e = ests[n].estimate(prev, cur, upcoming=nxt)
+            else:
+                e = ests[n].estimate(prev, cur)
             dt[n].append(time.perf_counter() - t0)
             cpu[n].append(time.process_time() - c0)
             if e.valid:

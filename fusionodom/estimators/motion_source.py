@@ -81,6 +81,35 @@ class MotionSource:
             self._used.pop(next(iter(self._used)))
         return tw
 
+    def sweep_twist(
+        self, scan: RadarScan, pose: NDArray[np.float64], dt_s: float
+    ) -> tuple[str, NDArray[np.float64] | None]:
+        """``(source, twist)`` of ``scan``'s own sweep, from the pair that *starts* at it.
+
+        A scan's rows run from its timestamp to the next scan's, so its sweep's motion
+        is that of the pair ``(scan, next)``, whose estimate is ``pose`` over ``dt_s``
+        seconds (the lookahead de-skew). The linear velocity comes from the scan's own
+        Doppler fit where ``velocity_source`` allows and the fit is valid (as in
+        :meth:`twist`), else from the pair; the yaw rate always from the pair.
+        ``source`` is ``"doppler+lookahead"`` or ``"lookahead"``; the twist is ``None``
+        (source ``"none"``) without compensation or when the pair's estimate is unusable.
+        """
+        s = self.settings
+        if not s.active or not (dt_s > 0 and np.all(np.isfinite(pose))):
+            return "none", None
+        tw = log(np.asarray(pose, dtype=np.float64)) / dt_s
+        src = "lookahead"
+        if s.velocity_source in ("auto", "doppler") and scan.has_doppler:
+            fit = doppler_velocity(scan, self.doppler)
+            if fit.valid:
+                tw[:2] = fit.v[:2]
+                src = "doppler+lookahead"
+            elif s.velocity_source == "doppler":
+                return "none", None  # as twist(): "doppler" needs the scan's own fit
+        elif s.velocity_source == "doppler":
+            return "none", None
+        return src, tw
+
     def needs_refine(self, pose: NDArray[np.float64], dt_s: float, scan: RadarScan) -> bool:
         """Whether ``scan`` should be re-imaged after the estimate ``pose`` over ``dt_s``.
 

@@ -16,7 +16,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass
 
 from fusionodom.core import Estimate, RadarScan
-from fusionodom.estimators.base import Estimator
+from fusionodom.estimators.base import Estimator, estimate_pair, lookahead_of
 from fusionodom.fusers.base import Fuser
 from fusionodom.io import RadarLog
 from fusionodom.pipeline.config import PipelineConfig
@@ -35,11 +35,16 @@ class _Recorded:
         self.inner = inner
         self.name = getattr(inner, "name", "estimator")
         self.store = store
+        #: the inner estimator's: the pipeline then passes the next scan through
+        self.lookahead = lookahead_of(inner)
 
-    def estimate(self, previous: RadarScan | None, current: RadarScan) -> Estimate:
+    def estimate(
+        self, previous: RadarScan | None, current: RadarScan, *, upcoming: RadarScan | None = None
+    ) -> Estimate:
+        # Every method replays the same log, so the pair's upcoming scan is the same too.
         key = (None if previous is None else previous.timestamp, current.timestamp)
         if key not in self.store:
-            self.store[key] = self.inner.estimate(previous, current)
+            self.store[key] = estimate_pair(self.inner, previous, current, upcoming)
         return self.store[key]
 
 

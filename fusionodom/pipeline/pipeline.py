@@ -5,6 +5,11 @@ Data flow per scan k (``docs/architecture.md``)::
     scan_k ──► each estimator.estimate(scan_{k-1}, scan_k) ──► fuser.update(estimates, dt)
            ──► fused Estimate ──► relative pose T_{k-1,k} (prior fills what is unobserved)
            ──► Trajectory (integrated)
+
+An estimator with ``lookahead`` 1 (the correlative de-skew's fixed-lag smoother) also
+gets ``upcoming = scan_{k+1}``: :meth:`Pipeline.run` then holds one scan back and
+processes step k once scan k+1 is read (one scan of latency); the last pair of a log,
+and :meth:`Pipeline.step` called without ``upcoming``, get the causal estimate.
 """
 
 from __future__ import annotations
@@ -24,7 +29,7 @@ from tqdm.auto import tqdm
 from fusionodom.core import Estimate, RadarScan
 from fusionodom.core.order import check_scan_order
 from fusionodom.errors import ConfigError, check_choice
-from fusionodom.estimators.base import Estimator
+from fusionodom.estimators.base import Estimator, estimate_pair, lookahead_of
 from fusionodom.fusers.base import Fuser
 from fusionodom.fusers.selection import UNOBSERVED_THRESHOLD
 from fusionodom.geometry import compose, inverse
@@ -122,6 +127,8 @@ class Pipeline:
             )
         self.fuser = fuser
         self.prior = prior
+        #: scans after the current one the estimators use (0 or 1): what :meth:`run` holds
+        self.lookahead = max(lookahead_of(e) for e in self.estimators.values())
         self.name = name or f"{'+'.join(self.estimators)}/{getattr(fuser, 'name', 'fuser')}"
         self.reset()
 
@@ -173,8 +180,15 @@ class Pipeline:
         return self._velocity * dt if self.prior == "constant-velocity" else np.zeros(3)
 
     # ------------------------------------------------------------------- steps
-    def step(self, scan: RadarScan) -> PipelineStep:
-        """Process the next scan of the sequence."""
+    def step(self, scan: RadarScan, *, upcoming: RadarScan | None = None) -> PipelineStep:
+        """Process the next scan of the sequence.
+
+        Args:
+            scan: the next scan.
+            upcoming: the scan after it, passed to estimators with ``lookahead`` 1
+                (:meth:`run` does); without it (a streaming caller) they answer
+                causally and say so in their estimates' ``info["lookahead"] = 0``.
+        """
         t_start = time.perf_counter()
         prev = self._prev
         index = self._index
@@ -199,7 +213,7 @@ class Pipeline:
         timing: dict[str, float] = {}
         for name, est in self.estimators.items():
             t0 = time.perf_counter()
-            estimates[name] = est.estimate(prev, scan)
+            estimates[name] = estimate_pair(est, prev, scan, upcoming)
             timing[name] = time.perf_counter() - t0
         t0 = time.perf_counter()
         fused = self.fuser.update(estimates, dt)
@@ -261,7 +275,9 @@ class Pipeline:
     ) -> Trajectory:
         """Run over a log (or any iterable of scans) and integrate the trajectory.
 
-        Streams: only the previous and the current scan are held in memory. In a log,
+        Streams: only the previous and the current scan are held in memory (and the
+        next one, when an estimator has ``lookahead`` 1: step k then runs once scan
+        k + 1 is read, and the last pair is estimated causally). In a log,
         corrupt scans are skipped (logged, listed in ``Trajectory.skipped``) and bridged
         on the motion prior, so the output keeps every listed timestamp from the first
         readable scan on (unreadable scans before it have nothing to bridge from and are
@@ -295,7 +311,8 @@ class Pipeline:
             source = prefetch(islice(self._log_items(scans, skip_corrupt), total), read_ahead)
         else:
             total = max_scans
-            source = ((None, s) for s in scans)
+            source = ((None, s) for s in islice(scans, max_scans))
+        items = _with_upcoming(source) if self.lookahead else ((k, s, None) for k, s in source)
         ts: list[int] = []
         rel: list[NDArray[np.float64]] = []
         per_est: dict[str, list[NDArray[np.float64]]] = {n: [] for n in self.estimators}
@@ -307,9 +324,7 @@ class Pipeline:
         nan3 = np.full(3, np.nan)
         bar = tqdm(total=total, unit="scan", desc=self.name, disable=not progress, leave=False)
         try:
-            for n, (skip, scan) in enumerate(source):
-                if max_scans is not None and n >= max_scans:
-                    break
+            for skip, scan, upcoming in items:
                 bar.update(1)
                 if skip is not None:  # (index, timestamp, reason) of an unreadable scan
                     idx, t, reason = skip
@@ -326,7 +341,7 @@ class Pipeline:
                     coasted.append(True)
                     bridged.append(True)
                     continue
-                step = self.step(scan)
+                step = self.step(scan, upcoming=upcoming)
                 if on_step is not None:
                     on_step(step)
                 ts.append(step.timestamp)
@@ -344,6 +359,8 @@ class Pipeline:
                 bridged.append(False)
         finally:
             bar.close()
+            if isinstance(items, Generator):
+                items.close()
             if isinstance(source, Generator):
                 source.close()  # stops the read-ahead thread after max_scans
         if not ts:
@@ -369,3 +386,28 @@ class Pipeline:
                 yield (i, int(log_.timestamps[i]), reason), None
                 continue
             yield None, scan
+
+
+def _with_upcoming(source: Iterable[tuple[Any, RadarScan | None]]):
+    """``(skip, scan)`` items as ``(skip, scan, upcoming)``, ``upcoming`` the next scan.
+
+    Holds one scan back until the next readable scan arrives (skips read in between
+    follow it in their order); the last scan's ``upcoming`` is ``None``.
+    """
+    held: RadarScan | None = None
+    skips: list[Any] = []
+    for skip, scan in source:
+        if skip is not None:
+            if held is None:
+                yield skip, None, None
+            else:
+                skips.append(skip)
+            continue
+        if held is not None:
+            yield None, held, scan
+            yield from ((s, None, None) for s in skips)
+            skips = []
+        held = scan
+    if held is not None:
+        yield None, held, None
+        yield from ((s, None, None) for s in skips)

@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, ScoreGrid2D, invalid_estimate
 from fusionodom.core.options import resolve_config
+from fusionodom.core.order import check_scan_order
 from fusionodom.errors import ConfigError, check_choice, check_positive
 from fusionodom.estimators.correlative.covariance import translation_covariance
 from fusionodom.estimators.correlative.masked import MaskedMatcher, apply_mask
@@ -388,6 +389,12 @@ def _whole_profiles(fp: ScanFeatures, fc: ScanFeatures, res: Any) -> dict[str, S
     }
 
 
+def _flag_causal(est: Estimate, why: str) -> Estimate:
+    """``est`` (a causal estimate) marked as given where the lookahead was asked for."""
+    info = {**est.info, "lookahead": 0, "lookahead_reason": why}
+    return dataclasses.replace(est, info=info)
+
+
 @register_estimator("correlative")
 class CorrelativeEstimator:
     """Fourier correlative scan matching (after Fast-MbyM) as an :class:`Estimator`.
@@ -447,13 +454,25 @@ class CorrelativeEstimator:
         self._motion = MotionSource(self.config.deskew)
         #: current scan → previous scan whose pair refined its cached features
         self._refined: dict[int, int] = {}
+        #: lookahead: causal estimates by (previous, current) timestamps, and each scan's
+        #: features de-skewed with its own sweep's twist: scan → ((scan, next), features,
+        #: twist source, twist)
+        self._previews: dict[tuple[int, int], Estimate] = {}
+        self._sweeps: dict[int, tuple[tuple[int, int], Any, str, Any]] = {}
 
     # ------------------------------------------------------------------ per scan
-    def _features(self, scan: RadarScan) -> ScanFeatures | str:
-        """Features of ``scan``, or the reason it cannot be matched."""
+    def _features(
+        self, scan: RadarScan, twist: NDArray[np.float64] | None | str = "motion"
+    ) -> ScanFeatures | str:
+        """Features of ``scan``, or the reason it cannot be matched.
+
+        ``twist``: the de-skew twist; ``"motion"`` (default) asks the causal
+        :class:`MotionSource`.
+        """
         if self.config.mode == "2-channel-doppler" and not scan.has_doppler:
             return f"scan {scan.timestamp} has no up/down modulation (2-channel-doppler mode)"
-        twist = self._motion.twist(scan)
+        if isinstance(twist, str):
+            twist = self._motion.twist(scan)
         compensate = twist is not None and self.config.deskew.active
         polars = self._polar.get(scan, lambda s: {})  # by `compensate` (decimation differs)
         if compensate not in polars:
@@ -471,10 +490,97 @@ class CorrelativeEstimator:
             return scan_features(masked, self.settings)
 
     # ------------------------------------------------------------------ public
-    def estimate(self, previous: RadarScan | None, current: RadarScan) -> Estimate:
-        """Pose of ``current`` in ``previous``'s frame, with ``C_xy`` and rotation scores."""
+    @property
+    def lookahead(self) -> int:
+        """Scans after ``current`` this estimator uses when given (``upcoming``): 0 or 1.
+
+        1 with ``deskew.lookahead=1`` and the de-skew on: callers that replay a log pass
+        the next scan as ``estimate(previous, current, upcoming=next)``.
+        """
+        dk = self.config.deskew
+        return int(dk.lookahead) if dk.active else 0
+
+    def estimate(
+        self, previous: RadarScan | None, current: RadarScan, *, upcoming: RadarScan | None = None
+    ) -> Estimate:
+        """Pose of ``current`` in ``previous``'s frame, with ``C_xy`` and rotation scores.
+
+        Args:
+            previous: the earlier scan (``None``: the first scan, an invalid estimate).
+            current: the later scan.
+            upcoming: the scan after ``current``, used with :attr:`lookahead` 1 (each
+                scan is then de-skewed with its own sweep's twist, read from the pair
+                that starts at it); ignored otherwise. Without it a lookahead estimator
+                gives the causal estimate, with ``info["lookahead"] = 0`` and the
+                reason in ``info["lookahead_reason"]``.
+        """
         if previous is None:
             return invalid_estimate(self.name, "no previous scan")
+        if not self.lookahead:
+            return self._causal(previous, current)
+        if upcoming is None:
+            est = self._preview(previous, current)
+            return _flag_causal(est, "no upcoming scan (the last pair, or a streaming call)")
+        check_scan_order(current.timestamp, upcoming.timestamp, f"upcoming scan {upcoming.timestamp}")
+        return self._smoothed(previous, current, upcoming)
+
+    def _preview(self, previous: RadarScan, current: RadarScan) -> Estimate:
+        """The causal estimate of a pair, computed once (the lookahead's preview)."""
+        key = (int(previous.timestamp), int(current.timestamp))
+        est = self._previews.get(key)
+        if est is None:
+            est = self._previews[key] = self._causal(previous, current)
+            if len(self._previews) > 4:
+                self._previews.pop(next(iter(self._previews)))
+        return est
+
+    def _sweep_features(
+        self, scan: RadarScan, nxt: RadarScan, pair: Estimate
+    ) -> tuple[ScanFeatures | str, str, NDArray[np.float64] | None]:
+        """``scan``'s features de-skewed with its own sweep's twist (``pair``: ``(scan, nxt)``)."""
+        key = (int(scan.timestamp), int(nxt.timestamp))
+        hit = self._sweeps.get(int(scan.timestamp))
+        if hit is not None and hit[0] == key:
+            return hit[1], hit[2], hit[3]
+        dt = (nxt.timestamp - scan.timestamp) * 1e-6
+        src, tw = self._motion.sweep_twist(scan, pair.mean, dt)
+        feats = self._features(scan, tw)
+        self._sweeps[int(scan.timestamp)] = (key, feats, src, tw)
+        if len(self._sweeps) > max(self.config.cache_size, 2):
+            self._sweeps.pop(next(iter(self._sweeps)))
+        return feats, src, tw
+
+    def _smoothed(self, previous: RadarScan, current: RadarScan, upcoming: RadarScan) -> Estimate:
+        """One-scan lookahead: both scans de-skewed with their own sweeps' twists.
+
+        The pair ``(previous, current)`` was previewed in the step before (or is now,
+        at the start of a log); the pair ``(current, upcoming)`` is previewed now and
+        cached for the next step, so a stream costs about two matches per pair.
+        """
+        before = self._preview(previous, current)  # first: the causal stream's order
+        if not before.valid:
+            return _flag_causal(before, "the preview of this pair failed")
+        after = self._preview(current, upcoming)
+        if not after.valid:
+            return _flag_causal(before, "the preview of the next pair failed")
+        with torch.no_grad():
+            fp, _, tw_p = self._sweep_features(previous, current, before)
+            fc, src, tw_c = self._sweep_features(current, upcoming, after)
+            if isinstance(fp, str) or isinstance(fc, str):
+                return invalid_estimate(self.name, fp if isinstance(fp, str) else str(fc))
+            res = match_features(fp, fc, self.settings)
+        extra: dict[str, Any] = {"lookahead": 1, "deskew_source": src}
+        if tw_c is not None:
+            extra.update(
+                deskew_vx=float(tw_c[0]), deskew_vy=float(tw_c[1]), deskew_yaw_rate=float(tw_c[2])
+            )
+        if tw_p is not None:
+            extra["deskew_yaw_rate_previous"] = float(tw_p[2])
+        extra["preview_yaw_rate"] = float(before.info.get("deskew_yaw_rate", np.nan))
+        return self._to_estimate(res, extra, _whole_profiles(fp, fc, res))
+
+    def _causal(self, previous: RadarScan, current: RadarScan) -> Estimate:
+        """The streaming estimate: ``current`` de-skewed with the predicted twist."""
         self._motion.start_pair(previous)
         with torch.no_grad():
             fp = self._cache.get(previous, self._features)
@@ -508,7 +614,10 @@ class CorrelativeEstimator:
                 if len(self._refined) > 2 * max(self.config.cache_size, 1):
                     self._refined.pop(next(iter(self._refined)))
                 res = match_features(fp, fc, self.settings)
-        est = self._to_estimate(res, self._motion.info(current), _whole_profiles(fp, fc, res))
+        extra = self._motion.info(current)
+        if self.lookahead:
+            extra["lookahead"] = 0
+        est = self._to_estimate(res, extra, _whole_profiles(fp, fc, res))
         self._motion.observe(est.mean, dt, current)
         return est
 
