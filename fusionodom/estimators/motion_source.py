@@ -82,33 +82,35 @@ class MotionSource:
         return tw
 
     def sweep_twist(
-        self, scan: RadarScan, pose: NDArray[np.float64], dt_s: float
+        self, scan: RadarScan, pair_twist: NDArray[np.float64]
     ) -> tuple[str, NDArray[np.float64] | None]:
-        """``(source, twist)`` of ``scan``'s own sweep, from the pair that *starts* at it.
+        """``(source, twist)`` of ``scan``'s own sweep, given the motion over it.
 
         A scan's rows run from its timestamp to the next scan's, so its sweep's motion
-        is that of the pair ``(scan, next)``, whose estimate is ``pose`` over ``dt_s``
-        seconds (the lookahead de-skew). The linear velocity comes from the scan's own
-        Doppler fit where ``velocity_source`` allows and the fit is valid (as in
-        :meth:`twist`), else from the pair; the yaw rate always from the pair.
+        is that of the pair ``(scan, next)``: ``pair_twist`` ``(v_x, v_y, ω)`` (the
+        lookahead de-skew's smoothed estimate). The linear velocity comes from the
+        scan's own Doppler fit where ``velocity_source`` allows and the fit is valid
+        (as in :meth:`twist`), else from ``pair_twist``; the yaw rate always from it.
         ``source`` is ``"doppler+lookahead"`` or ``"lookahead"``; the twist is ``None``
-        (source ``"none"``) without compensation or when the pair's estimate is unusable.
+        (source ``"none"``) without compensation or when ``pair_twist`` is not finite.
         """
         s = self.settings
-        if not s.active or not (dt_s > 0 and np.all(np.isfinite(pose))):
+        tw = np.array(pair_twist, dtype=np.float64)
+        if not s.active or not np.all(np.isfinite(tw)):
             return "none", None
-        tw = log(np.asarray(pose, dtype=np.float64)) / dt_s
-        src = "lookahead"
         if s.velocity_source in ("auto", "doppler") and scan.has_doppler:
             fit = doppler_velocity(scan, self.doppler)
             if fit.valid:
                 tw[:2] = fit.v[:2]
-                src = "doppler+lookahead"
-            elif s.velocity_source == "doppler":
-                return "none", None  # as twist(): "doppler" needs the scan's own fit
-        elif s.velocity_source == "doppler":
-            return "none", None
-        return src, tw
+                return "doppler+lookahead", tw
+        if s.velocity_source == "doppler":
+            return "none", None  # as twist(): "doppler" needs the scan's own fit
+        return "lookahead", tw
+
+    def imaged_yaw_rate(self, scan: RadarScan) -> float:
+        """The yaw rate ``scan``'s latest image was de-skewed with (rad/s; 0 if none)."""
+        _, tw = self._used.get(int(scan.timestamp), ("none", None))
+        return 0.0 if tw is None or not self.settings.enabled else float(tw[2])
 
     def needs_refine(self, pose: NDArray[np.float64], dt_s: float, scan: RadarScan) -> bool:
         """Whether ``scan`` should be re-imaged after the estimate ``pose`` over ``dt_s``.

@@ -73,11 +73,20 @@ def training_twist(
     the yaw rate (and, for ``previous``, everything) from its last estimate: that of
     the pair ``(k−1, k)`` with ``refine`` (the second pass), else of ``(k−2, k−1)``.
     Training uses the same source with the ground truth of that pair in place of the
-    estimate (at the start of a log, the first pair's). ``None``: no compensation.
+    estimate (at the start of a log, the first pair's). With ``lookahead=1`` (log
+    replay passes the next scan) inference de-skews scan ``k`` with its own sweep's
+    twist, the pair ``(k, k+1)``; training then uses that pair's ground truth
+    (:meth:`MotionSource.sweep_twist`), and the last scan of a log the causal one, as
+    inference does. ``None``: no compensation.
     """
     if not settings.active:
         return None
     motion = MotionSource(settings)
+    if settings.lookahead and k + 1 < len(lg):
+        pose = lg.gt_relative(k + 1)
+        dt = (int(lg.timestamps[k + 1]) - int(lg.timestamps[k])) * 1e-6
+        if pose is not None and dt > 0:
+            return motion.sweep_twist(scan, se2_log(pose) / dt)[1]
     j = min(max(k if settings.refine else k - 1, 1), len(lg) - 1)
     pose = lg.gt_relative(j)
     dt = (int(lg.timestamps[j]) - int(lg.timestamps[j - 1])) * 1e-6

@@ -63,6 +63,7 @@ from fusionodom.estimators.correlative.warp import rotate_images
 from fusionodom.estimators.learned import mask_from_checkpoint, resolve_device
 from fusionodom.estimators.motion_source import MotionSource
 from fusionodom.estimators.scan_cache import ScanCache
+from fusionodom.geometry import log as se2_log
 from fusionodom.radar.cartesian import CartesianGeometry, polar_rows_to_cartesian
 from fusionodom.radar.conditioning import ConditioningSettings, box_decimate, condition_polar
 from fusionodom.radar.deskew import DeskewSettings, compensate_rows
@@ -459,6 +460,9 @@ class CorrelativeEstimator:
         #: twist source, twist)
         self._previews: dict[tuple[int, int], Estimate] = {}
         self._sweeps: dict[int, tuple[tuple[int, int], Any, str, Any]] = {}
+        #: mean sweep rate m (rad/s) of each previewed pair, by its later scan:
+        #: current → (previous, m)
+        self._sweep_rates: dict[int, tuple[int, float]] = {}
 
     # ------------------------------------------------------------------ per scan
     def _features(
@@ -525,27 +529,59 @@ class CorrelativeEstimator:
         return self._smoothed(previous, current, upcoming)
 
     def _preview(self, previous: RadarScan, current: RadarScan) -> Estimate:
-        """The causal estimate of a pair, computed once (the lookahead's preview)."""
+        """The causal estimate of a pair, computed once (the lookahead's preview).
+
+        Also records the pair's *mean sweep rate* ``m = θ/dt + (ω̃_cur − ω̃_prev)/2``:
+        an image de-skewed with a yaw rate off by ``δ`` is turned by about ``δ·dt/2``
+        (its rows' mean time), so the matched yaw ``θ`` of images de-skewed with
+        ``ω̃_prev``, ``ω̃_cur`` measures ``(ω_prev + ω_cur)/2 − (ω̃_cur − ω̃_prev)/2``
+        of the two scans' own sweep rates.
+        """
         key = (int(previous.timestamp), int(current.timestamp))
         est = self._previews.get(key)
         if est is None:
             est = self._previews[key] = self._causal(previous, current)
             if len(self._previews) > 4:
                 self._previews.pop(next(iter(self._previews)))
+            dt = (current.timestamp - previous.timestamp) * 1e-6
+            if est.valid and dt > 0:
+                m = float(se2_log(est.mean)[2]) / dt + 0.5 * (
+                    self._motion.imaged_yaw_rate(current) - self._motion.imaged_yaw_rate(previous)
+                )
+                self._sweep_rates[key[1]] = (key[0], m)
+                if len(self._sweep_rates) > 4:
+                    self._sweep_rates.pop(next(iter(self._sweep_rates)))
         return est
 
     def _sweep_features(
         self, scan: RadarScan, nxt: RadarScan, pair: Estimate
     ) -> tuple[ScanFeatures | str, str, NDArray[np.float64] | None]:
-        """``scan``'s features de-skewed with its own sweep's twist (``pair``: ``(scan, nxt)``)."""
+        """``scan``'s features de-skewed with its own sweep's twist (``pair``: ``(scan, nxt)``).
+
+        The yaw rate is the smoothed ``(m_before + m_after) / 2`` of the mean sweep rates
+        of the pairs ending and starting at ``scan`` (exact for a yaw rate that changes
+        linearly from scan to scan); at the start of a stream, where no pair ends at
+        ``scan``, the linear extrapolation ``m_after − (m_next − m_after)/2`` from the
+        pair after (``m_after`` alone if that is missing too). The linear velocity is
+        the scan's Doppler fit, else the pair's.
+        """
         key = (int(scan.timestamp), int(nxt.timestamp))
-        hit = self._sweeps.get(int(scan.timestamp))
+        hit = self._sweeps.get(key[0])
         if hit is not None and hit[0] == key:
             return hit[1], hit[2], hit[3]
         dt = (nxt.timestamp - scan.timestamp) * 1e-6
-        src, tw = self._motion.sweep_twist(scan, pair.mean, dt)
+        tw = se2_log(pair.mean) / dt
+        after = self._sweep_rates.get(key[1])
+        before = self._sweep_rates.get(key[0])
+        if after is not None and after[0] == key[0]:
+            if before is not None:
+                tw[2] = 0.5 * (before[1] + after[1])
+            else:
+                nxt_rate = [m for start, m in self._sweep_rates.values() if start == key[1]]
+                tw[2] = after[1] - 0.5 * (nxt_rate[0] - after[1]) if nxt_rate else after[1]
+        src, tw = self._motion.sweep_twist(scan, tw)
         feats = self._features(scan, tw)
-        self._sweeps[int(scan.timestamp)] = (key, feats, src, tw)
+        self._sweeps[key[0]] = (key, feats, src, tw)
         if len(self._sweeps) > max(self.config.cache_size, 2):
             self._sweeps.pop(next(iter(self._sweeps)))
         return feats, src, tw
@@ -555,7 +591,9 @@ class CorrelativeEstimator:
 
         The pair ``(previous, current)`` was previewed in the step before (or is now,
         at the start of a log); the pair ``(current, upcoming)`` is previewed now and
-        cached for the next step, so a stream costs about two matches per pair.
+        cached for the next step, and so is ``current``'s de-skewed image, which is
+        ``previous``'s in the next step: a stream costs the causal estimate plus one
+        image and one match per pair.
         """
         before = self._preview(previous, current)  # first: the causal stream's order
         if not before.valid:
@@ -576,7 +614,6 @@ class CorrelativeEstimator:
             )
         if tw_p is not None:
             extra["deskew_yaw_rate_previous"] = float(tw_p[2])
-        extra["preview_yaw_rate"] = float(before.info.get("deskew_yaw_rate", np.nan))
         return self._to_estimate(res, extra, _whole_profiles(fp, fc, res))
 
     def _causal(self, previous: RadarScan, current: RadarScan) -> Estimate:
