@@ -8,6 +8,10 @@ scan in a stream, wall and CPU (the new scan's image and features + the match; t
 previous scan's are cached):
 
     .venv/bin/python benchmarks/ablation_matcher.py --routes campus mixed --duration 20
+
+A variant with ``deskew.lookahead=1`` gets the next scan (``upcoming``) for every pair
+but the last, as log replay gives it. ``--streams N`` also times each variant as a
+stream of its own (N alternating rounds), free of the round robin's first-touch cost.
 """
 
 from __future__ import annotations
@@ -136,6 +140,30 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
     return out
 
 
+def time_streams(items: list, names: list[str], rounds: int) -> dict[str, float]:
+    """Median CPU ms per scan of each variant as a whole stream of its own, in turn.
+
+    The round robin of :func:`evaluate` makes whichever variant touches a scan first pay
+    for that scan's first use (a lookahead variant touches every scan first, a pair
+    early); here each variant runs over all pairs alone (fresh estimator, scans already
+    fitted), variants alternating over ``rounds`` rounds.
+    """
+    cpu: dict[str, list] = {n: [] for n in names}
+    for _ in range(rounds):
+        for n in names:
+            est = CorrelativeEstimator(**VARIANTS[n])
+            for k in range(1, len(items)):
+                nxt = items[k + 1].scan if est.lookahead and k + 1 < len(items) else None
+                c0 = time.process_time()
+                if est.lookahead:
+                    est.estimate(items[k - 1].scan, items[k].scan, upcoming=nxt)
+                else:
+                    est.estimate(items[k - 1].scan, items[k].scan)
+                if k > 1:
+                    cpu[n].append(time.process_time() - c0)
+    return {n: 1e3 * float(np.median(v)) for n, v in cpu.items()}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument(
@@ -149,6 +177,13 @@ def main() -> None:
         type=int,
         default=None,
         help="indices into the variant list (default: all); 0 is the old matcher",
+    )
+    ap.add_argument(
+        "--streams",
+        type=int,
+        default=0,
+        help="also time each variant as a stream of its own, alternating, this many rounds "
+        "(default 0: off)",
     )
     ap.add_argument("--no-artefacts", action="store_true", help="simulate without scan artefacts")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
@@ -170,6 +205,9 @@ def main() -> None:
             med, yaw, ymed, sec, cpu, k = res[n]
             row = f"{med:.4f} | {yaw:.3f} | {ymed:.3f} | {1e3 * sec:.0f} | {1e3 * cpu:.0f}"
             print(f"| {route} ({k} pairs) | {n} | {row} |")
+        if args.streams:
+            for n, ms in time_streams(items, names, args.streams).items():
+                print(f"| {route}, separate streams | {n} | CPU {ms:.0f} ms per scan |")
 
 
 if __name__ == "__main__":

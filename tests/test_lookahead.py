@@ -136,7 +136,7 @@ class _Ahead(_Recorder):
         return self._answer(previous, current, upcoming)
 
 
-def test_pipeline_passes_upcoming_exactly_when_asked(scan_factory):
+def test_pipeline_passes_upcoming_exactly_when_asked(scan_factory, caplog):
     scans = [scan_factory(t0=T0 + 250_000 * k) for k in range(5)]
     ts = [s.timestamp for s in scans]
     ahead, causal = _Ahead(1), _Causal(0)
@@ -152,11 +152,16 @@ def test_pipeline_passes_upcoming_exactly_when_asked(scan_factory):
     pipe.run(scans, progress=False, max_scans=3)
     assert ahead.calls == [(ts[0], ts[1], ts[2]), (ts[1], ts[2], None)]
     # A streaming caller (Pipeline.step without upcoming) passes none.
+    assert "WARNING" not in caplog.text  # run() gives every pair but the last its scan
     ahead.calls.clear()
     pipe.reset()
     for s in scans[:3]:
         pipe.step(s)
     assert [c[2] for c in ahead.calls] == [None, None]
+    assert caplog.text.count("use a one-scan lookahead, but Pipeline.step") == 1
+    ahead.calls.clear()
+    pipe.step(scans[3], upcoming=scans[4])
+    assert ahead.calls == [(ts[2], ts[3], ts[4])]
 
 
 def test_pipeline_bridges_a_corrupt_scan_in_order_with_lookahead(sim_log, tmp_path):

@@ -129,6 +129,8 @@ class Pipeline:
         self.prior = prior
         #: scans after the current one the estimators use (0 or 1): what :meth:`run` holds
         self.lookahead = max(lookahead_of(e) for e in self.estimators.values())
+        self._in_run = False  # run() passes upcoming itself (none only for the last pair)
+        self._warned_streaming = False
         self.name = name or f"{'+'.join(self.estimators)}/{getattr(fuser, 'name', 'fuser')}"
         self.reset()
 
@@ -192,6 +194,17 @@ class Pipeline:
         t_start = time.perf_counter()
         prev = self._prev
         index = self._index
+        if self.lookahead and upcoming is None and prev is not None and not self._in_run:
+            if not self._warned_streaming:
+                ahead = [n for n, e in self.estimators.items() if lookahead_of(e)]
+                log.warning(
+                    "WARNING: estimator(s) %s use a one-scan lookahead, but Pipeline.step "
+                    "got no upcoming scan (a streaming caller): their estimates are the "
+                    "causal ones (info lookahead=0); pass upcoming=, use Pipeline.run, or "
+                    "set deskew.lookahead=0",
+                    ahead,
+                )
+                self._warned_streaming = True
         self._index += 1
         if prev is None:
             self._prev = scan
@@ -322,6 +335,7 @@ class Pipeline:
         skipped: list[tuple[int, str]] = []
         reasons: dict[str, dict[str, list]] = {n: {} for n in self.estimators}  # key: [example, n]
         nan3 = np.full(3, np.nan)
+        self._in_run = True
         bar = tqdm(total=total, unit="scan", desc=self.name, disable=not progress, leave=False)
         try:
             for skip, scan, upcoming in items:
@@ -358,6 +372,7 @@ class Pipeline:
                 coasted.append(step.coasted)
                 bridged.append(False)
         finally:
+            self._in_run = False
             bar.close()
             if isinstance(items, Generator):
                 items.close()

@@ -254,7 +254,11 @@ def _adopt_mask_geometry(
                 "estimator's are used and may differ from its training images", source, key
             )
             continue
-        stored = cls(**image[key])
+        recorded = dict(image[key])
+        if key == "deskew":
+            # Checkpoints before the lookahead option were trained on the causal twist.
+            recorded.setdefault("lookahead", 0)
+        stored = cls(**recorded)
         wanted[key] = stored
         if key in given:
             value = given[key]
