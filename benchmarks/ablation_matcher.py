@@ -43,8 +43,10 @@ VARIANTS: dict[str, dict] = {
     ),
     "+ conditioning": dict(subpixel=QUAD, deskew=NO_DESKEW),
     "+ conditioning + sub-pixel": dict(deskew=NO_DESKEW),
-    "+ conditioning + sub-pixel + de-skew": dict(deskew=DeskewSettings(refine=False)),
-    "default (all three, refine when yaw rate changes > 0.25 °/s)": {},
+    "+ conditioning + sub-pixel + de-skew": dict(
+        deskew=DeskewSettings(refine=False, lookahead=0)
+    ),
+    "default (all three, refine when yaw rate changes > 0.25 °/s, one-scan lookahead)": {},
     "default − conditioning": dict(conditioning=RAW),
     "default − sub-pixel": dict(subpixel=QUAD),
     "default − de-skew": dict(deskew=NO_DESKEW),
@@ -65,15 +67,12 @@ VARIANTS: dict[str, dict] = {
         deskew=DeskewSettings(refine_min_yaw_rate_deg_s=1.0)
     ),
     "default, 2 row-search iterations": dict(deskew=DeskewSettings(iterations=2)),
-    "default, one-scan lookahead (each scan de-skewed with its own sweep's twist)": dict(
-        deskew=DeskewSettings(lookahead=1)
+    # 21–22: the causal matcher (the default before the lookahead; index 4 and 18 then).
+    "causal: default with lookahead=0": dict(deskew=DeskewSettings(lookahead=0)),
+    "causal, always refine": dict(
+        deskew=DeskewSettings(lookahead=0, refine_min_yaw_rate_deg_s=0.0)
     ),
-    "default, lookahead, always refine the preview": dict(
-        deskew=DeskewSettings(lookahead=1, refine_min_yaw_rate_deg_s=0.0)
-    ),
-    "default, lookahead, preview without refine": dict(
-        deskew=DeskewSettings(lookahead=1, refine=False)
-    ),
+    "default, preview without refine": dict(deskew=DeskewSettings(refine=False)),
 }
 
 

@@ -28,6 +28,7 @@ from bench_fusers import make_steps  # noqa: E402
 from measure import machine, reference_workload, time_calls, time_side_by_side  # noqa: E402
 
 from fusionodom import create_estimator, create_fuser, list_estimators, list_fusers  # noqa: E402
+from fusionodom.estimators.base import estimate_pair  # noqa: E402
 from fusionodom.estimators.correlative import (  # noqa: E402  # noqa: E402
     CorrelativeConfig,
     match_features,
@@ -49,7 +50,8 @@ def _scans(log_dir: str, n: int):
 
 
 def stream(estimator_name: str, scans, rounds: int):
-    """Per-step time of ``estimator.estimate(prev, cur)`` over a stream (fresh estimator).
+    """Per-step time of ``estimator.estimate(prev, cur)`` over a stream (fresh estimator;
+    with ``upcoming`` for an estimator with lookahead, as ``Pipeline.run`` calls it).
 
     Each round gets fresh scan objects: per-scan results are cached by scan identity,
     in the estimator and in the process-wide store the estimators share (the Doppler
@@ -61,8 +63,9 @@ def stream(estimator_name: str, scans, rounds: int):
     def run():
         est = create_estimator(estimator_name)
         fresh = next(copies)
-        for a, b in zip(fresh[:-1], fresh[1:], strict=True):
-            est.estimate(a, b)
+        for k, (a, b) in enumerate(zip(fresh[:-1], fresh[1:], strict=True)):
+            # The next scan, as log replay gives it to an estimator with lookahead.
+            estimate_pair(est, a, b, fresh[k + 2] if k + 2 < len(fresh) else None)
         state["n"] = len(scans) - 1
 
     t = time_calls(run, rounds, warmup=1)

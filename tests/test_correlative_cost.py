@@ -65,7 +65,8 @@ def test_fused_pose_sets_the_next_scans_yaw_rate(fused_prior):
         render_scan(sc, p, t0=T0 + 250_000 * i, seed=i, **kw) for i, p in enumerate(poses)
     ]
     est = CorrelativeEstimator(
-        cart_resolution_m=0.25, deskew=DeskewSettings(refine=False, fused_prior=fused_prior)
+        cart_resolution_m=0.25,
+        deskew=DeskewSettings(refine=False, fused_prior=fused_prior, lookahead=0),
     )
     own = est.estimate(scans[0], scans[1])
     fused = np.array([2.0, 0.0, 0.05])  # a fused pose that disagrees in yaw

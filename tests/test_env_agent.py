@@ -150,8 +150,11 @@ def sim_log(tmp_path_factory):
 
 @pytest.mark.parametrize("fuser", ["softmax", "kalman", "pose-graph"])
 def test_agent_equals_pipeline_run_with_built_in_estimators(sim_log, fuser):
+    # The agent streams (it must act on each scan as it comes): it equals a run of the
+    # causal matcher; with the default lookahead a run also sees the next scan.
     config = PipelineConfig(estimators=("correlative", "doppler"), fuser=fuser,
-                            estimator_options={"correlative": {"cart_pixels": 64}})
+                            estimator_options={"correlative": {"cart_pixels": 64,
+                                                               "deskew": {"lookahead": 0}}})
     traj = Pipeline.from_config(config).run(RadarLog(sim_log), progress=False)
     env = RadarReplayEnv(logs=[sim_log], observation="doppler")
     relative, decoded, info = _replay(env, PipelineAgent(Pipeline.from_config(config)),

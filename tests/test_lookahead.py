@@ -19,8 +19,8 @@ from fusionodom.geometry import log as se2_log
 from fusionodom.io import RadarLog
 from fusionodom.pipeline import Pipeline, PipelineConfig
 from fusionodom.pipeline.comparison import compare
-from fusionodom.registry import create_fuser
 from fusionodom.radar.deskew import DeskewSettings
+from fusionodom.registry import create_fuser
 from fusionodom.train.datasets import training_twist
 
 T0 = 1_650_000_000_000_000
@@ -55,8 +55,8 @@ def _stream(est, scans, lookahead):
 
 
 def test_lookahead_deskews_each_scan_with_its_own_sweeps_yaw_rate(ramp_scans):
-    look = CorrelativeEstimator(cart_resolution_m=0.25, deskew=DeskewSettings(lookahead=1))
-    causal = CorrelativeEstimator(cart_resolution_m=0.25)
+    look = CorrelativeEstimator(cart_resolution_m=0.25)  # the default: lookahead 1
+    causal = CorrelativeEstimator(cart_resolution_m=0.25, deskew=DeskewSettings(lookahead=0))
     assert lookahead_of(look) == 1 and lookahead_of(causal) == 0
     with_la = _stream(look, ramp_scans, True)
     without = _stream(causal, ramp_scans, False)
@@ -83,17 +83,15 @@ def test_lookahead_deskews_each_scan_with_its_own_sweeps_yaw_rate(ramp_scans):
 
 
 def test_last_pair_is_the_causal_estimate_and_flagged(ramp_scans):
-    look = CorrelativeEstimator(cart_resolution_m=0.25, deskew=DeskewSettings(lookahead=1))
-    causal = CorrelativeEstimator(cart_resolution_m=0.25)
+    look = CorrelativeEstimator(cart_resolution_m=0.25)
+    causal = CorrelativeEstimator(cart_resolution_m=0.25, deskew=DeskewSettings(lookahead=0))
     last = _stream(look, ramp_scans, True)[-1]
     ref = _stream(causal, ramp_scans, False)[-1]
     assert last.info["lookahead"] == 0
     assert "no upcoming scan" in last.info["lookahead_reason"]
     np.testing.assert_array_equal(last.mean, ref.mean)
     # Streaming calls (no upcoming at all) are the causal stream, each one flagged.
-    streamed = _stream(CorrelativeEstimator(cart_resolution_m=0.25,
-                                            deskew=DeskewSettings(lookahead=1)),
-                       ramp_scans, False)
+    streamed = _stream(CorrelativeEstimator(cart_resolution_m=0.25), ramp_scans, False)
     assert all(e.info["lookahead"] == 0 for e in streamed)
     np.testing.assert_array_equal(streamed[-1].mean, ref.mean)
 
@@ -182,7 +180,7 @@ def test_pipeline_bridges_a_corrupt_scan_in_order_with_lookahead(sim_log, tmp_pa
 
 
 def test_compare_shares_a_lookahead_estimator_and_passes_upcoming(sim_log):
-    opts = {"correlative": {"cart_pixels": 64, "deskew": {"lookahead": 1}}}
+    opts = {"correlative": {"cart_pixels": 64}}  # the default lookahead
     methods = {
         "raw": PipelineConfig(estimators=("correlative",), fuser="none",
                               estimator_options=opts),
@@ -197,7 +195,7 @@ def test_compare_shares_a_lookahead_estimator_and_passes_upcoming(sim_log):
 
 def test_training_twist_mirrors_the_lookahead(sim_log):
     lg = RadarLog(sim_log)
-    causal, ahead = DeskewSettings(), DeskewSettings(lookahead=1)
+    causal, ahead = DeskewSettings(lookahead=0), DeskewSettings()
     for k in (1, 5, len(lg) - 1):
         scan = lg[k]
         tw = training_twist(lg, k, scan, ahead)

@@ -214,7 +214,7 @@ def test_compare_rows_equal_plain_runs_with_fused_feedback(sim_log):
     """An estimator that hears the fused poses is not shared between compared methods."""
     from fusionodom.pipeline.comparison import compare
 
-    opts = {"correlative": {"cart_pixels": 64, "deskew": {"fused_prior": True}}}
+    opts = {"correlative": {"cart_pixels": 64, "deskew": {"fused_prior": True, "lookahead": 0}}}
     methods = {
         f: PipelineConfig(estimators=("correlative", "doppler"), fuser=f, estimator_options=opts)
         for f in ("softmax", "kalman")

@@ -13,7 +13,11 @@ The agent feeds each scan to :meth:`Pipeline.step` and answers with the resultin
 relative pose (this scan in the previous scan's frame), normalised by
 ``info["action_scale"]``. ``info["episode_step"] == 0`` marks a new episode and resets
 the pipeline, so on a clean log one episode from scan 0 gives exactly the relative
-poses of :meth:`Pipeline.run` (``tests/test_env_agent.py`` checks this).
+poses of :meth:`Pipeline.run` (``tests/test_env_agent.py`` checks this) for estimators
+without lookahead. The agent streams (it acts on each scan as it comes), so an estimator
+with a one-scan lookahead (the correlative default, ``deskew.lookahead=1``) gives it the
+causal estimates, flagged ``info["lookahead"] = 0``, with one ``WARNING:`` line from
+:meth:`Pipeline.step`; set ``deskew.lookahead=0`` for a pipeline meant to stream.
 """
 
 from __future__ import annotations

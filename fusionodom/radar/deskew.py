@@ -86,12 +86,14 @@ class DeskewSettings:
             yaw is the matcher's own), and with it on the matcher's estimates depend on
             the fuser, so ``pipeline.compare`` cannot share them between methods.
         iterations: fixed-point iterations of the row search (2–3 suffice).
-        lookahead: 1: de-skew each scan with the twist of its *own* sweep, the pair that
-            starts at it, when the caller passes the next scan (``upcoming``; log
-            replay does): a one-scan fixed-lag smoother, one scan of latency. 0: the
-            causal prediction from the last pair (streaming). Scans without an upcoming
-            scan (the last pair of a log, a streaming call) get the causal estimate,
-            flagged in the estimate's ``info``.
+        lookahead: 1 (default): de-skew each scan with the twist of its *own* sweep,
+            read from the pairs on both sides of it, when the caller passes the next
+            scan (``upcoming``; log replay does): a one-scan fixed-lag smoother, one scan
+            of latency. 0: the causal prediction from the last pair (streaming). Pairs
+            without an upcoming scan (the last of a log, a streaming call) get the
+            causal estimate, flagged in the estimate's ``info``. Measured (seed 1,
+            campus / start of mixed): yaw RMS 0.114° / 0.138° → 0.068° / 0.081°, at
+            one more image and match per scan (docs/estimators.md).
     """
 
     enabled: bool = True
@@ -101,7 +103,7 @@ class DeskewSettings:
     refine_min_yaw_rate_deg_s: float = 0.25
     fused_prior: bool = False
     iterations: int = 3
-    lookahead: int = 0
+    lookahead: int = 1
 
     def __post_init__(self) -> None:
         check_choice("deskew velocity_source", self.velocity_source, VELOCITY_SOURCES)
@@ -115,8 +117,9 @@ class DeskewSettings:
             raise ConfigError(f"deskew lookahead must be 0 or 1, got {self.lookahead!r}")
         if self.lookahead and self.fused_prior:
             raise ConfigError(
-                "deskew lookahead=1 and fused_prior=True cannot be combined: the lookahead "
-                "previews the pair after the one being fused; set one of them off"
+                "deskew lookahead=1 (the default) and fused_prior=True cannot be combined: "
+                "the lookahead previews the pair after the one being fused; set "
+                "lookahead=0 for fused_prior"
             )
         if not (isinstance(self.iterations, int) and 1 <= self.iterations <= 10):
             raise ConfigError(

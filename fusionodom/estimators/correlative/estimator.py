@@ -529,7 +529,9 @@ class CorrelativeEstimator:
         if upcoming is None:
             est = self._preview(previous, current)
             return _flag_causal(est, "no upcoming scan (the last pair, or a streaming call)")
-        check_scan_order(current.timestamp, upcoming.timestamp, f"upcoming scan {upcoming.timestamp}")
+        check_scan_order(
+            current.timestamp, upcoming.timestamp, f"upcoming scan {upcoming.timestamp}"
+        )
         return self._smoothed(previous, current, upcoming)
 
     def _preview(self, previous: RadarScan, current: RadarScan) -> Estimate:
