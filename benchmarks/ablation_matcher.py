@@ -11,7 +11,7 @@ previous scan's are cached):
 
 A variant with ``deskew.lookahead=1`` gets the next scan (``upcoming``) for every pair
 but the last, as log replay gives it. ``--streams N`` also times each variant as a
-stream of its own (N alternating rounds), free of the round robin's first-touch cost.
+stream of its own (N alternating rounds), the Doppler fit included.
 """
 
 from __future__ import annotations
@@ -114,6 +114,12 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
         # last pair gets none: its estimate is the causal one).
         nxt = items[k + 1].scan if k + 1 < len(items) else None
         rel = items[k].truth.relative
+        # The shared store keeps the fits of the last 16 scans only: put this pair's
+        # (and the next scan's) back, untimed, or whichever variant touches a scan first
+        # pays its fit (a lookahead variant touches every scan first, a pair early).
+        for s in (prev, cur, nxt):
+            if s is not None:
+                doppler_velocity(s, DopplerConfig())
         for n in names:
             t0, c0 = time.perf_counter(), time.process_time()
             if ests[n].lookahead:
@@ -142,10 +148,10 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
 def time_streams(items: list, names: list[str], rounds: int) -> dict[str, float]:
     """Median CPU ms per scan of each variant as a whole stream of its own, in turn.
 
-    The round robin of :func:`evaluate` makes whichever variant touches a scan first pay
-    for that scan's first use (a lookahead variant touches every scan first, a pair
-    early); here each variant runs over all pairs alone (fresh estimator, scans already
-    fitted), variants alternating over ``rounds`` rounds.
+    Each variant runs over all pairs alone (fresh estimator), variants alternating over
+    ``rounds`` rounds: the correlative estimator as it runs without a ``doppler``
+    estimator beside it, so the Doppler fit of each scan is in (the shared store holds
+    the last 16 scans' fits; a stream of 80 scans computes each one again).
     """
     cpu: dict[str, list] = {n: [] for n in names}
     for _ in range(rounds):

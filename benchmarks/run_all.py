@@ -258,7 +258,7 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         parts = {
             "PNG decode": stage("PNG decode 400×3600"),
             "Doppler velocity fit (radial + fit; shared by both estimators)": fit,
-            "correlative beyond the fit (image, de-skew, refine, matcher, profiles)":
+            "correlative beyond the fit (image, de-skew, refine, lookahead, matcher, profiles)":
                 None if corr is None else max(corr - fit, 0.0),
             "doppler beyond the fit (interval, grid)":
                 None if dop is None else max(dop - fit, 0.0),
@@ -299,6 +299,13 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         "processes (the `threads=2` rows above: several times the CPU time per scan). Use "
         "`torch.set_num_threads(1)` (or `OMP_NUM_THREADS=1`) when the machine is shared; the "
         "read-ahead thread then uses the second core.")
+    add("- **One-scan lookahead of the correlative de-skew** (`deskew.lookahead`, default 1; "
+        "docs/estimators.md): in log replay each scan is de-skewed with its own sweep's yaw "
+        "rate, read from the pairs on both sides of it. It costs one more image and match "
+        "per scan (LOOKAHEAD_MS) and one scan (0.25 s) of latency; "
+        "`deskew.lookahead=0` gives the causal matcher (yaw RMS 0.114° / 0.138° instead of "
+        "0.068° / 0.081° on campus / mixed seed 1). Streaming callers (`Pipeline.step`, the "
+        "replay environment's agent) get the causal estimates anyway.")
     add("- **Start-up**: `import fusionodom` imports no torch, GTSAM, filterpy, Gymnasium, "
         "timm, OpenCV or numpy; registry entries are `\"module:attribute\"` strings loaded "
         "on first use, and the command line imports only the chosen subcommand's module.")

@@ -394,6 +394,11 @@ def _whole_profiles(fp: ScanFeatures, fc: ScanFeatures, res: Any) -> dict[str, S
     }
 
 
+def _scan_key(scan: RadarScan) -> tuple[int, int]:
+    """A scan's key in the lookahead's caches: its identity and timestamp (µs)."""
+    return id(scan), int(scan.timestamp)
+
+
 def _flag_causal(est: Estimate, why: str) -> Estimate:
     """``est`` (a causal estimate) marked as given where the lookahead was asked for."""
     info = {**est.info, "lookahead": 0, "lookahead_reason": why}
@@ -462,11 +467,13 @@ class CorrelativeEstimator:
         #: lookahead: causal estimates by (previous, current) timestamps, and each scan's
         #: features de-skewed with its own sweep's twist: scan → ((scan, next), features,
         #: twist source, twist)
-        self._previews: dict[tuple[int, int], Estimate] = {}
-        self._sweeps: dict[int, tuple[tuple[int, int], Any, str, Any]] = {}
+        #: (keys are scan identity and timestamp, _scan_key; values hold the scans, so an
+        #: identity is not reused while its entry lives)
+        self._previews: dict[tuple, tuple[Estimate, RadarScan, RadarScan]] = {}
+        self._sweeps: dict[tuple, tuple[Any, ...]] = {}
         #: mean sweep rate m (rad/s) of each previewed pair, by its later scan:
         #: current → (previous, m)
-        self._sweep_rates: dict[int, tuple[int, float]] = {}
+        self._sweep_rates: dict[tuple, tuple[Any, ...]] = {}
 
     # ------------------------------------------------------------------ per scan
     def _features(
@@ -543,20 +550,22 @@ class CorrelativeEstimator:
         ``ω̃_prev``, ``ω̃_cur`` measures ``(ω_prev + ω_cur)/2 − (ω̃_cur − ω̃_prev)/2``
         of the two scans' own sweep rates.
         """
-        key = (int(previous.timestamp), int(current.timestamp))
-        est = self._previews.get(key)
-        if est is None:
-            est = self._previews[key] = self._causal(previous, current)
-            if len(self._previews) > 4:
-                self._previews.pop(next(iter(self._previews)))
-            dt = (current.timestamp - previous.timestamp) * 1e-6
-            if est.valid and dt > 0:
-                m = float(se2_log(est.mean)[2]) / dt + 0.5 * (
-                    self._motion.imaged_yaw_rate(current) - self._motion.imaged_yaw_rate(previous)
-                )
-                self._sweep_rates[key[1]] = (key[0], m)
-                if len(self._sweep_rates) > 4:
-                    self._sweep_rates.pop(next(iter(self._sweep_rates)))
+        key = (_scan_key(previous), _scan_key(current))
+        hit = self._previews.get(key)
+        if hit is not None:
+            return hit[0]
+        est = self._causal(previous, current)
+        self._previews[key] = (est, previous, current)
+        if len(self._previews) > 4:
+            self._previews.pop(next(iter(self._previews)))
+        dt = (current.timestamp - previous.timestamp) * 1e-6
+        if est.valid and dt > 0:
+            m = float(se2_log(est.mean)[2]) / dt + 0.5 * (
+                self._motion.imaged_yaw_rate(current) - self._motion.imaged_yaw_rate(previous)
+            )
+            self._sweep_rates[key[1]] = (key[0], m, previous, current)
+            if len(self._sweep_rates) > 4:
+                self._sweep_rates.pop(next(iter(self._sweep_rates)))
         return est
 
     def _sweep_features(
@@ -571,7 +580,7 @@ class CorrelativeEstimator:
         pair after (``m_after`` alone if that is missing too). The linear velocity is
         the scan's Doppler fit, else the pair's.
         """
-        key = (int(scan.timestamp), int(nxt.timestamp))
+        key = (_scan_key(scan), _scan_key(nxt))
         hit = self._sweeps.get(key[0])
         if hit is not None and hit[0] == key:
             return hit[1], hit[2], hit[3]
@@ -583,11 +592,11 @@ class CorrelativeEstimator:
             if before is not None:
                 tw[2] = 0.5 * (before[1] + after[1])
             else:
-                nxt_rate = [m for start, m in self._sweep_rates.values() if start == key[1]]
+                nxt_rate = [v[1] for v in self._sweep_rates.values() if v[0] == key[1]]
                 tw[2] = after[1] - 0.5 * (nxt_rate[0] - after[1]) if nxt_rate else after[1]
         src, tw = self._motion.sweep_twist(scan, tw)
         feats = self._features(scan, tw)
-        self._sweeps[key[0]] = (key, feats, src, tw)
+        self._sweeps[key[0]] = (key, feats, src, tw, scan, nxt)
         if len(self._sweeps) > max(self.config.cache_size, 2):
             self._sweeps.pop(next(iter(self._sweeps)))
         return feats, src, tw
