@@ -302,7 +302,9 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
     add("- **One-scan lookahead of the correlative de-skew** (`deskew.lookahead`, default 1; "
         "docs/estimators.md): in log replay each scan is de-skewed with its own sweep's yaw "
         "rate, read from the pairs on both sides of it. It costs one more image and match "
-        "per scan (LOOKAHEAD_MS) and one scan (0.25 s) of latency; "
+        "per scan (measured in docs/estimators.md: +24–37 ms CPU for the matcher, 1.4–1.7×; "
+        "+14–44 % for the correlative stream with its Doppler fit) and one scan (0.25 s) "
+        "of latency; "
         "`deskew.lookahead=0` gives the causal matcher (yaw RMS 0.114° / 0.138° instead of "
         "0.068° / 0.081° on campus / mixed seed 1). Streaming callers (`Pipeline.step`, the "
         "replay environment's agent) get the causal estimates anyway.")
