@@ -115,8 +115,10 @@ def main(argv: list[str] | None = None) -> int:
         logs = args.log or [simulate(args, Path(tmp))]
         names = args.log or [f"simulated {args.route!r}, {args.duration:g} s, seed {args.seed}"]
         shared = {
-            "correlative": SharedEstimate(create_estimator("correlative",
-                                                           cart_pixels=args.cart_pixels)),
+            # The agents stream (each acts on its scan as it comes): the causal matcher,
+            # without the one-scan lookahead that Pipeline.run gives by default.
+            "correlative": SharedEstimate(create_estimator(
+                "correlative", cart_pixels=args.cart_pixels, deskew={"lookahead": 0})),
             "doppler": SharedEstimate(create_estimator("doppler")),
         }
         # One environment and one agent per fuser; the agents share the estimators.

@@ -107,8 +107,10 @@ def test_compare_fusers_rows_equal_pipeline_run(tmp_path, capsys, sim_log):
     rows = _rows(capsys.readouterr().out, ["softmax", "kalman", "pose-graph"])
     gt = ground_truth_trajectory(RadarLog(sim_log))
     for fuser, (trans, rot, catastrophic, frames, _drift, _reward) in rows.items():
+        # The example's agents stream: the causal matcher (lookahead 0), as set there.
+        opts = {"correlative": {"cart_pixels": 64, "deskew": {"lookahead": 0}}}
         cfg = PipelineConfig(estimators=("correlative", "doppler"), fuser=fuser,
-                             estimator_options={"correlative": {"cart_pixels": 64}})
+                             estimator_options=opts)
         traj = Pipeline.from_config(cfg).run(RadarLog(sim_log), progress=False)
         m = evaluate_relative(gt.relative, traj.relative)
         assert trans == pytest.approx(m.translation_error_pct, abs=0.006)
