@@ -4,13 +4,12 @@ The matcher (rotation by spectrum, then translation) lives in the modules of thi
 package; :mod:`.estimator` wraps it as the registered ``correlative`` estimator.
 """
 
-from fusionodom.estimators.correlative.estimator import (
+from fusionodom.estimators.correlative.config import (
     CORRELATIVE_MODES,
     CorrelativeConfig,
-    CorrelativeEstimator,
     MaskHook,
-    scan_image,
 )
+from fusionodom.estimators.correlative.estimator import CorrelativeEstimator
 from fusionodom.estimators.correlative.fourier_rotation import (
     PolarSpectrumSpec,
     RotationResult,
@@ -18,6 +17,7 @@ from fusionodom.estimators.correlative.fourier_rotation import (
     polar_log_spectrum,
     rotation_scores,
 )
+from fusionodom.estimators.correlative.image import scan_image
 from fusionodom.estimators.correlative.masked import MaskedMatcher, apply_mask
 from fusionodom.estimators.correlative.matcher import (
     MatcherSettings,
