@@ -24,6 +24,22 @@ second in the other), so the term cancels in the fit. (Averaging the two pairs i
 measurement before the fit cancels it too, but lets a bad pair contaminate two
 measurements at half strength, where the robust fit no longer rejects it; on simulated
 logs it doubled the error, so it is not done.)
+
+**Where the beam looks.** A row's returns do not all come from its nominal azimuth α:
+the two-way beam ``G(δ)`` (one-way half-power width ``beam_width_deg``, smeared over the
+row's dwell) weights scatterers at ``α + δ``, and their Doppler is ``v·e(α + δ)``. Where
+the scene's power changes with bearing, the power-weighted bearing is not α: a hedge
+along the road is nearer (``r⁻⁴``) towards the side, so the returns of a row at 30° come
+from a little further out than 30°, read a smaller ``|u|`` and shrink the fitted ``v_x``
+(−0.15 % on simulated hedge-lined roads); a facade ahead pulls the other way. For a
+Gaussian beam of variance ``σ_b²`` the offset is exact and observable: the power at a
+fixed range bin across rows is ``P(α) ∝ G(φ − α)``, so ``φ − α = σ_b² ∂ ln P / ∂α``,
+measured per bin from the rows two away on either side (same chirp, so no Doppler
+offset between them) on the log-power scale (``counts_per_db``), and averaged over the
+bins with the pair's correlation weights ``a(r) b(r + s)``. The pair's measurement is
+attributed to ``α + δ̄`` (:attr:`RadialMeasurements.bearing_offset_rad`).
+``σ_b² = σ₁²/2 + Δα²/12``: two one-way Gaussian patterns of σ₁ = FWHM / 2.355 and the
+row's dwell (a boxcar of one azimuth step Δα).
 """
 
 from __future__ import annotations
@@ -38,7 +54,13 @@ from fusionodom.core import RadarScan
 from fusionodom.errors import ConfigError
 from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles_tensor, row_pair_shifts
 
-__all__ = ["RadialSettings", "RadialMeasurements", "radial_velocities", "neighbour_pairs"]
+__all__ = [
+    "RadialSettings",
+    "RadialMeasurements",
+    "radial_velocities",
+    "neighbour_pairs",
+    "beam_variance",
+]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -53,6 +75,11 @@ class RadialSettings:
         max_speed_m_s: largest |u| searched and kept (m/s).
         min_peak: smallest normalised correlation peak accepted.
         max_ambiguity: largest ratio second peak / peak accepted.
+        beam_width_deg: the antenna's one-way half-power azimuth beam width (deg; the
+            CTS350-X's 1.8°), for the bearing correction of the module docstring; 0
+            turns it off.
+        counts_per_db: power scale of the polar rows (counts per dB; Navtech rows are
+            0.5 dB per count), for the log power of the bearing correction.
     """
 
     min_range_m: float = 4.0
@@ -61,6 +88,8 @@ class RadialSettings:
     max_speed_m_s: float = 30.0
     min_peak: float = 0.3
     max_ambiguity: float = 0.9
+    beam_width_deg: float = 1.8
+    counts_per_db: float = 2.0
 
     def __post_init__(self) -> None:
         if not 0 <= self.min_range_m < self.max_range_m:
@@ -73,6 +102,13 @@ class RadialSettings:
             raise ConfigError(f"min_peak must be in [0, 1), got {self.min_peak}")
         if not 0 < self.max_ambiguity <= 1:
             raise ConfigError(f"max_ambiguity must be in (0, 1], got {self.max_ambiguity}")
+        if not (0 <= self.beam_width_deg < 30):
+            raise ConfigError(
+                f"beam_width_deg must be in [0, 30) (0: no bearing correction), "
+                f"got {self.beam_width_deg}"
+            )
+        if not self.counts_per_db > 0:
+            raise ConfigError(f"counts_per_db must be positive, got {self.counts_per_db}")
 
 
 @dataclass(frozen=True, eq=False)
@@ -80,13 +116,16 @@ class RadialMeasurements:
     """Radial velocities of one scan, one per accepted neighbouring up/down pair.
 
     Attributes:
-        azimuth: ``(M,)`` mean azimuth of the pair (rad, clockwise from forward).
+        azimuth: ``(M,)`` bearing of the pair's returns (rad, clockwise from forward):
+            the pair's mean azimuth plus ``bearing_offset_rad``.
         time_us: ``(M,)`` mean timestamp of the pair (µs, float64).
         u: ``(M,)`` sensor velocity along the beam relative to the target (m/s, > 0 closing).
         peak: ``(M,)`` normalised correlation peak.
         pairs_total: number of neighbouring up/down pairs examined.
         range_m: ``(M,)`` where the pair's returns are: the energy-weighted mean range of
             its two denoised profiles (m; for residual analysis, not used by the fit).
+        bearing_offset_rad: ``(M,)`` where the beam's returns are relative to the pair's
+            mean azimuth (rad; module docstring), already added to ``azimuth``.
     """
 
     azimuth: NDArray[np.float64]
@@ -95,6 +134,7 @@ class RadialMeasurements:
     peak: NDArray[np.float64]
     pairs_total: int
     range_m: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    bearing_offset_rad: NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
 
     @property
     def count(self) -> int:
@@ -127,6 +167,62 @@ def _window(scan: RadarScan, settings: RadialSettings) -> tuple[int, int]:
     return max(0, lo), min(scan.num_bins, hi)
 
 
+def beam_variance(beam_width_deg: float, azimuth_step_rad: float) -> float:
+    """``σ_b²`` (rad²) of the two-way beam smeared over one row's dwell (module docstring)."""
+    s1 = np.radians(beam_width_deg) / (2.0 * np.sqrt(2.0 * np.log(2.0)))
+    return float(0.5 * s1 * s1 + azimuth_step_rad * azimuth_step_rad / 12.0)
+
+
+def _bearing_offsets(
+    scan: RadarScan,
+    lo: int,
+    hi: int,
+    rows: NDArray[np.intp],
+    prof: torch.Tensor,
+    local: NDArray[np.intp],
+    shift: NDArray[np.float64],
+    settings: RadialSettings,
+) -> NDArray[np.float64]:
+    """Power-weighted bearing of each pair's returns relative to its mean azimuth (rad).
+
+    ``rows``: the scan rows of ``prof``'s rows; pair k is ``prof`` rows ``local[k]`` and
+    ``local[k] + 1`` with shift ``shift[k]`` (bins, second relative to first). Zero for
+    pairs whose rows lack same-chirp rows two away on both sides at regular spacing.
+    """
+    a_n = scan.num_azimuths
+    az = np.unwrap(scan.azimuths.astype(np.float64))
+    step = float(np.median(np.abs(np.diff(az)))) if a_n > 1 else 0.0
+    jm, jp = rows - 2, rows + 2
+    ok = (jm >= 0) & (jp < a_n)
+    jm, jp = np.clip(jm, 0, a_n - 1), np.clip(jp, 0, a_n - 1)
+    span = az[jp] - az[jm]
+    ok &= (scan.chirp[jm] == scan.chirp[rows]) & (scan.chirp[jp] == scan.chirp[rows])
+    ok &= np.abs(span - 4.0 * step) <= 0.5 * step
+    if step <= 0 or not np.any(ok):
+        return np.zeros(local.size)
+    q = scan.power[:, lo:hi]
+    # ∂ ln P / ∂α per bin (nepers per rad) from the rows two away (same chirp).
+    to_neper = np.log(10.0) / (10.0 * settings.counts_per_db)
+    diff = torch.from_numpy(q[jp].astype(np.float32) - q[jm].astype(np.float32))
+    scale = torch.from_numpy(np.where(ok, to_neper / np.where(ok, span, 1.0), 0.0)).float()
+    grad = diff * scale[:, None]
+    # Correlation weights at the peak: a(r) b(r + s), the bins that make the match.
+    n = prof.shape[-1]
+    fa = torch.from_numpy(local)
+    k = torch.from_numpy(np.round(shift).astype(np.int64))
+    idx = torch.arange(n)[None, :] + k[:, None]
+    inside = (idx >= 0) & (idx < n)
+    idx = idx.clamp(0, n - 1)
+    a = prof[fa]
+    b = torch.gather(prof[fa + 1], 1, idx) * inside
+    gb = torch.gather(grad[fa + 1], 1, idx)
+    w = a * b
+    mean_grad = (w * (grad[fa] + gb)).sum(-1) / (2.0 * w.sum(-1).clamp_min(1e-12))
+    both = torch.from_numpy(ok[local] & ok[local + 1])
+    var = beam_variance(settings.beam_width_deg, step)
+    return torch.where(both, mean_grad * var, 0.0).double().numpy()
+
+
 def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasurements:
     """Measure ``u`` for every neighbouring up/down pair of ``scan`` (see module docstring)."""
     up, down = neighbour_pairs(scan)
@@ -148,6 +244,7 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     x = torch.from_numpy(np.ascontiguousarray(scan.power[r0:r1, lo:hi])).to(torch.float32)
     prof = denoise_profiles_tensor(x, settings.denoise)
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
+    oriented_as_rows = shift
     shift = np.where(first == up, shift, -shift)
     u = -shift * scan.bin_size_m / gain
     keep = (
@@ -155,8 +252,15 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
         & (second < settings.max_ambiguity * peak)
         & (np.abs(u) <= settings.max_speed_m_s)
     )
+    offset = (
+        _bearing_offsets(
+            scan, lo, hi, np.arange(r0, r1), prof, first - r0, oriented_as_rows, settings
+        )
+        if settings.beam_width_deg > 0
+        else np.zeros(up.size)
+    )
     az_u, az_d = scan.azimuths[up], scan.azimuths[down]
-    mid = np.mod(az_u + 0.5 * np.angle(np.exp(1j * (az_d - az_u))), 2 * np.pi)
+    mid = np.mod(az_u + 0.5 * np.angle(np.exp(1j * (az_d - az_u))) + offset, 2 * np.pi)
     t = 0.5 * (scan.timestamps[up].astype(np.float64) + scan.timestamps[down].astype(np.float64))
     rows = torch.from_numpy(first[keep] - r0)
     energy = (prof[rows] + prof[rows + 1]).double()
@@ -171,4 +275,5 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
         peak=peak[keep],
         pairs_total=int(up.size),
         range_m=centroid.numpy(),
+        bearing_offset_rad=offset[keep],
     )
