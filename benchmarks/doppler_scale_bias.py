@@ -17,6 +17,7 @@ wide, on exponential noise) against the sub-bin fraction of the true shift.
 from __future__ import annotations
 
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -118,9 +119,17 @@ def main() -> None:
         extra=lambda ap: (
             ap.add_argument("--residuals", action="store_true", help="per-measurement breakdown"),
             ap.add_argument("--point-targets", action="store_true", help="sub-bin shift errors"),
+            ap.add_argument(
+                "--no-bearing-correction",
+                action="store_true",
+                help="attribute each pair to its mean azimuth (radial.beam_width_deg = 0), "
+                "as before the beam-bearing correction; default: corrected",
+            ),
         ),
     )
     cfg = DopplerConfig()
+    if args.no_bearing_correction:
+        cfg = DopplerConfig(radial=replace(cfg.radial, beam_width_deg=0.0))
     for route in args.routes:
         items = simulated(route, args.duration, args.seed, args.cache)
         b, se, n = scale_bias(items, cfg)

@@ -88,12 +88,16 @@ def render_scan(
     noise: float = 0.04,
     distort: bool = False,
     seed: int = 0,
+    counts_per_db: float | None = None,
 ) -> RadarScan:
     """Render one scan of ``scene`` from sensor ``pose`` = (x, y, θ) at the first row.
 
     With ``distort`` the sensor moves during the sweep with constant body velocity and
     yaw rate (each row rendered at its own pose); otherwise every row uses ``pose``.
-    The Doppler shift always uses ``body_velocity`` (m/s, body frame).
+    The Doppler shift always uses ``body_velocity`` (m/s, body frame). With
+    ``counts_per_db`` the rows are log power, as a Navtech sensor writes them:
+    ``counts_per_db · 10 log10(P / noise)`` (noise at 0 counts), unclipped above; without,
+    ``255 · P`` clipped at 1.
     """
     rng = np.random.default_rng(seed)
     rows = np.arange(azimuths)
@@ -138,8 +142,13 @@ def render_scan(
         val = amp[:, None] * np.exp(-0.5 * ((idx - fb[:, None]) / sigma_r_bins) ** 2)
         ok = (idx >= 0) & (idx < bins)
         np.add.at(power[k], idx[ok], val[ok])
-    power = np.clip(power, 0, 1.0) + noise * rng.random(power.shape)
-    power8 = (np.clip(power, 0, 1) * 255).astype(np.uint8)
+    if counts_per_db is not None:
+        # Exponential (speckle-like) receiver noise of mean `noise`, then the log scale.
+        p = power + noise * rng.exponential(1.0, power.shape)
+        power8 = np.clip(counts_per_db * 10.0 * np.log10(p / noise), 0, 255).astype(np.uint8)
+    else:
+        power = np.clip(power, 0, 1.0) + noise * rng.random(power.shape)
+        power8 = (np.clip(power, 0, 1) * 255).astype(np.uint8)
     enc = np.round(az / (2 * np.pi) * 5600).astype(np.uint16) % 5600
     return RadarScan(
         power=power8,

@@ -12,6 +12,7 @@ from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.estimators.doppler import (
     DopplerConfig,
     DopplerEstimator,
+    RadialSettings,
     VelocityFit,
     integrate_interval,
     neighbour_pairs,
@@ -187,8 +188,9 @@ def test_grids_follow_the_fit_and_its_confidence():
     # The tx grid is the Gaussian of the fit (variance widened by half a bin's quantisation).
     half_bin2 = (0.5 * (tx.support[1] - tx.support[0])) ** 2
     ref = gaussian_grid(e.mean[0], e.cov[0, 0] + half_bin2, tx.support, outlier=eps)
-    np.testing.assert_allclose(tx.logits - tx.logits.max(), ref.logits - ref.logits.max(),
-                               atol=1e-9)
+    np.testing.assert_allclose(
+        tx.logits - tx.logits.max(), ref.logits - ref.logits.max(), atol=1e-9
+    )
     wide = gaussian_grid(e.mean[0], 0.25 + half_bin2, tx.support, outlier=eps)
     wider = gaussian_grid(e.mean[0], 1.0 + half_bin2, tx.support, outlier=eps)
     assert confidence(wider) < confidence(wide) < confidence(tx)
@@ -269,3 +271,40 @@ def test_radial_measurements_say_where_their_returns_are():
     m = radial_velocities(s, DopplerConfig().radial)
     assert m.count > 100 and m.range_m.shape == m.u.shape
     np.testing.assert_allclose(m.range_m, 25.0, atol=0.5)
+
+
+def test_measurements_are_attributed_to_where_the_beam_sees_the_returns():
+    # Isolated point reflectors between row centres, on the Navtech log-power scale
+    # (2 counts per dB): with a Gaussian two-way beam G(δ) = exp(−δ²/2σ²), the log power
+    # at a point's range across rows is −(φ − α)²/2σ² + const, so σ² ∂ ln P/∂α (central
+    # difference over the rows two away) is exactly φ − α. A measurement's bearing must
+    # be the bearing of the point it sees, not the pair's mean azimuth (checked where
+    # the rows two away still see the point: the renderer cuts the beam at 3.5σ).
+    n_az, sigma_deg = 400, 1.0
+    step = 2 * np.pi / n_az
+    sigma = np.radians(sigma_deg)
+    # The estimator's beam model (two one-way Gaussians and the row's dwell) set to σ².
+    fwhm = np.degrees(2 * np.sqrt(2 * np.log(2)) * np.sqrt(2 * (sigma**2 - step**2 / 12)))
+    bearings = np.radians(np.arange(12) * 30.0 + 7.3)  # 7.3°: not on a row centre
+    ranges = 20.0 + 2.5 * np.arange(12)
+    pts = ranges[:, None] * np.stack([np.cos(bearings), np.sin(bearings)], 1)
+    sc = Scene(pts, np.full(12, 1e5), np.zeros((12, 2)))
+    s = render_scan(
+        sc, (0, 0, 0), body_velocity=(6.0, 0.0), chirp="even_up", bins=1000,
+        bin_size=0.0438, noise=1.0, counts_per_db=2.0, azimuths=n_az, sigma_az_deg=sigma_deg,
+    )  # fmt: skip
+    errors = []
+    for width in (fwhm, 0.0):
+        m = radial_velocities(s, RadialSettings(beam_width_deg=width, counts_per_db=2.0))
+        nominal = m.azimuth - m.bearing_offset_rad
+        d = np.angle(np.exp(1j * (nominal[:, None] - bearings)))
+        near = np.abs(d).min(1) <= 0.5 * step  # the pair's mean azimuth within half a row
+        point = bearings[np.abs(d).argmin(1)]
+        assert near.sum() >= 8
+        err = np.abs(np.angle(np.exp(1j * (m.azimuth - point))))[near]
+        errors.append(np.degrees(err))
+        # The radial velocity is the point's: 6 cos φ (within the per-pair scatter).
+        assert np.median(np.abs(m.u - 6.0 * np.cos(point))) < 0.1
+    corrected, nominal_err = errors
+    assert nominal_err.mean() > 0.15  # the mean azimuths: up to half a row off
+    assert corrected.max() < 0.05, corrected.max()
