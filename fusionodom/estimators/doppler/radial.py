@@ -48,6 +48,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
+import torch.nn.functional as nnf
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
@@ -200,23 +201,21 @@ def _bearing_offsets(
     ok &= np.abs(span - 4.0 * step) <= 0.5 * step
     if step <= 0 or not np.any(ok):
         return np.zeros(local.size)
-    q = scan.power[:, lo:hi]
+    q = torch.from_numpy(scan.power[:, lo:hi])
     # ∂ ln P / ∂α per bin (nepers per rad) from the rows two away (same chirp).
     to_neper = np.log(10.0) / (10.0 * settings.counts_per_db)
-    diff = torch.from_numpy(q[jp].astype(np.float32) - q[jm].astype(np.float32))
     scale = torch.from_numpy(np.where(ok, to_neper / np.where(ok, span, 1.0), 0.0)).float()
-    grad = diff * scale[:, None]
-    # Correlation weights at the peak: a(r) b(r + s), the bins that make the match.
+    grad = (q[jp].float() - q[jm].float()) * scale[:, None]
+    # Correlation weights at the peak: a(r) b(r + s), the bins that make the match. Row
+    # b at r + s for every pair: a view of all shifts of the zero-padded rows, indexed.
+    k = np.round(shift).astype(np.int64)
+    lag = int(np.abs(k).max()) if k.size else 0
     n = prof.shape[-1]
     fa = torch.from_numpy(local)
-    k = torch.from_numpy(np.round(shift).astype(np.int64))
-    idx = torch.arange(n)[None, :] + k[:, None]
-    inside = (idx >= 0) & (idx < n)
-    idx = idx.clamp(0, n - 1)
-    a = prof[fa]
-    b = torch.gather(prof[fa + 1], 1, idx) * inside
-    gb = torch.gather(grad[fa + 1], 1, idx)
-    w = a * b
+    sel = (fa + 1, torch.from_numpy(k + lag))
+    b = nnf.pad(prof, (lag, lag)).unfold(-1, n, 1)[sel]
+    gb = nnf.pad(grad, (lag, lag)).unfold(-1, n, 1)[sel]
+    w = prof[fa] * b
     mean_grad = (w * (grad[fa] + gb)).sum(-1) / (2.0 * w.sum(-1).clamp_min(1e-12))
     both = torch.from_numpy(ok[local] & ok[local + 1])
     var = beam_variance(settings.beam_width_deg, step)
@@ -252,13 +251,12 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
         & (second < settings.max_ambiguity * peak)
         & (np.abs(u) <= settings.max_speed_m_s)
     )
-    offset = (
-        _bearing_offsets(
-            scan, lo, hi, np.arange(r0, r1), prof, first - r0, oriented_as_rows, settings
-        )
-        if settings.beam_width_deg > 0
-        else np.zeros(up.size)
-    )
+    offset = np.zeros(up.size)
+    if settings.beam_width_deg > 0 and np.any(keep):  # only the pairs kept
+        offset[keep] = _bearing_offsets(
+            scan, lo, hi, np.arange(r0, r1), prof, (first - r0)[keep], oriented_as_rows[keep],
+            settings,
+        )  # fmt: skip
     az_u, az_d = scan.azimuths[up], scan.azimuths[down]
     mid = np.mod(az_u + 0.5 * np.angle(np.exp(1j * (az_d - az_u))) + offset, 2 * np.pi)
     t = 0.5 * (scan.timestamps[up].astype(np.float64) + scan.timestamps[down].astype(np.float64))
