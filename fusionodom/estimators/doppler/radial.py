@@ -13,7 +13,8 @@ For every neighbouring up/down pair (rows ``i``, ``i + 1`` of opposite chirp, wh
 the chirp convention, including ``byte10`` and irregular patterns), ``Δr`` is measured
 by normalised cross-correlation of the denoised range profiles inside a range window
 (:func:`fusionodom.radar.zigzag.row_pair_shifts`), and ``u = −Δr / (2β + t_down − t_up)``.
-Each measurement gets the pair's mean azimuth and mean time. Pairs with a weak peak, an
+Each measurement gets the pair's mean time and the bearing its returns come from (the
+mean azimuth corrected for where the beam looks, below). Pairs with a weak peak, an
 ambiguous one (a second peak almost as high), no energy, or ``|u|`` beyond the limit
 are rejected.
 
