@@ -11,6 +11,7 @@ from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.errors import ConfigError, EstimatorError
 from fusionodom.fusers import KalmanFuser
+from fusionodom.fusers.kalman import KalmanConfig
 from fusionodom.geometry import exp, exp_jacobian, log, log_jacobian
 
 
@@ -104,6 +105,70 @@ def test_known_outlier_is_gated_out_and_reported():
     # Everywhere else both gated and ungated runs track the truth.
     for k in (5, 15, 29):
         assert abs(outs[k].mean[0] - truth[0]) < 0.1
+
+
+def twist_est(v_dt, sigma, name="doppler"):
+    """A Doppler-like estimate: translation is a twist ``v·dt``, θ unobserved."""
+    cov = np.diag([sigma**2, sigma**2, UNOBSERVED_VARIANCE])
+    return Estimate(mean=[v_dt[0], v_dt[1], 0.0], cov=cov, name=name,
+                    info={"translation": "twist"})
+
+
+@pytest.mark.parametrize("sigma_x", [0.035, 0.5, 2.0])
+def test_tight_velocity_wins_over_a_broad_wrong_scan_match_from_the_first_frame(sigma_x):
+    # The tunnel case: a scan matcher stuck near zero motion (t_x 0.03 m, its σ_x from
+    # the tunnel's 0.035 m to 2 m) against a tight, right Doppler velocity (2.5 m per
+    # frame, σ 0.01 m). The fused t_x must follow Doppler within 3 σ_D in every frame,
+    # the first included, and the state must equal a bare filterpy filter that applies
+    # Doppler and then only the matcher's θ row (the marginal of the rows Doppler does
+    # not observe), when the matcher was set aside (0.035, 0.5 m: the pair's
+    # disagreement fails the test in every frame). At 2 m the pair mostly agrees within
+    # the covariances and the matcher is used, with a weight of 0.01² / 2² on t_x.
+    dt, truth = 0.25, np.array([2.5, 0.0, 0.01])
+    rng = np.random.default_rng(3)
+    fuser = KalmanFuser()
+    kf = KalmanFilter(dim_x=3, dim_z=3)
+    kf.x, kf.P, kf.F = np.zeros((3, 1)), np.eye(3) * UNOBSERVED_VARIANCE, np.eye(3)
+    c_s = np.diag([sigma_x**2, 0.02**2, 0.002**2])
+    for k in range(40):
+        s = np.array([0.03, rng.normal(0, 0.02), truth[2] + rng.normal(0, 0.002)])
+        d = truth[:2] + rng.normal(0, 0.01, 2)
+        out = fuser.update({"correlative": est(s, c_s, "correlative"),
+                            "doppler": twist_est(d, 0.01)}, dt)
+        assert abs(out.mean[0] - truth[0]) < 0.03, k
+        kf.predict(Q=np.diag(np.square(KalmanConfig().accel_noise)) * dt)
+        kf.update(d.reshape(2, 1) / dt, R=np.eye(2) * 0.01**2 / dt**2, H=np.eye(3)[:2])
+        if sigma_x < 1.0:
+            assert out.info["conflict_correlative"] == 1.0
+            assert out.info["gated_correlative"] == 1.0 and out.info["accepted"] == "doppler"
+            # θ of a chord: log keeps θ, and the last row of J_log is (0, 0, 1).
+            kf.update(np.array([[s[2] / dt]]), R=c_s[2:, 2:] / dt**2, H=np.eye(3)[2:])
+            np.testing.assert_allclose(fuser.state, kf.x[:, 0], rtol=1e-9, atol=1e-9)
+            np.testing.assert_allclose(fuser.state_cov, kf.P, rtol=1e-9, atol=1e-12)
+    # Set aside in every frame, or (2 m) used in most: 99 % gates, 40 frames.
+    if sigma_x < 1.0:
+        assert out.info["rejected_total"] == 40.0
+    else:
+        assert out.info["rejected_total"] <= 4
+
+
+def test_the_prediction_decides_a_conflict_it_can_tell():
+    # Both estimators right for 20 frames, then Doppler alone jumps by 1 m with a
+    # tighter σ than the matcher's: the covariances would pick Doppler, but the
+    # prediction passes the matcher and rejects Doppler, so Doppler loses.
+    dt, truth = 0.25, np.array([2.5, 0.0, 0.0])
+    rng = np.random.default_rng(4)
+    fuser = KalmanFuser()
+    c_s = np.diag([0.05**2, 0.05**2, 0.002**2])
+    for k in range(21):
+        s = truth + rng.normal(0, [0.05, 0.05, 0.002])
+        d = truth[:2] + rng.normal(0, 0.01, 2) + (1.0 if k == 20 else 0.0) * np.array([1, 0])
+        out = fuser.update({"correlative": est(s, c_s, "correlative"),
+                            "doppler": twist_est(d, 0.01)}, dt)
+        if k < 20:
+            assert out.info["conflict_doppler"] == out.info["conflict_correlative"] == 0.0
+    assert out.info["conflict_doppler"] == 1.0 and out.info["accepted"] == "correlative"
+    assert abs(out.mean[0] - truth[0]) < 0.1
 
 
 def test_doppler_only_leaves_theta_unobserved():

@@ -19,7 +19,23 @@ simply ``R = Σ / dt²`` (``"dt-scaling"``). Components the estimator cannot obs
 are taken from the filter's prediction for the log map and the measurement keeps only
 the observed rows (``H`` selects them), so they add no information.
 
-Estimates are applied one after another (filterpy's ``update`` with per-call ``H``,
+Two estimates that observe a component in common are first tested against each
+other, without the filter: ``Δᵀ (R_a + R_b)⁻¹ Δ > χ²_m(gate_probability)`` on the ``m``
+shared components (:func:`disagreement`) means they cannot both be right. One of the
+pair is then set aside, its *loser*. The prediction decides when it can: when exactly
+one of the two passes the gate against the prediction, the other loses. When it cannot
+(both pass: at the start, after a re-initialisation, or whenever the state is too
+uncertain to tell; or both fail), the broader one along the disagreement loses, the one
+whose own error scale puts the other's value nearer (``Δᵀ R⁻¹ Δ`` smaller): a robust
+kernel on both residuals (the ``pose-graph`` fuser's Cauchy) settles on the tighter one
+in the same way. Without this test, whichever estimate was applied first to the
+uninformative initial state decided the state, and the gate against the prediction
+kept it so: in the tunnel, a scan matcher stuck near zero motion, and Doppler was
+rejected in every frame (``docs/results.md``). A loser still measures the components
+its winner does not observe (the matcher's θ against Doppler), through the marginal of
+those rows.
+
+The others are applied one after another (filterpy's ``update`` with per-call ``H``,
 ``R``), most consistent first (smallest normalised innovation squared against the
 prediction); each is gated before its update: it is rejected when
 ``yᵀ S⁻¹ y > χ²_m(gate_probability)`` with ``m`` observed components, innovation ``y``
@@ -27,7 +43,8 @@ and ``S = H P Hᵀ + R`` against the current state. If, ``max_rejected_steps`` s
 row, some state component observed by a valid estimate was observed by no accepted one
 (every estimate rejected; or Doppler, blind to θ, accepted while the scan matcher, the
 only θ sensor, is rejected), the filter assumes it has lost track, resets its
-covariance to the uninformative prior and accepts that step's estimates.
+covariance to the uninformative prior and assimilates that step's estimates afresh
+(conflicts then decided by the covariances, as at the start).
 
 The output is the relative pose ``exp(x dt)`` with covariance
 ``J_exp (P dt²) J_expᵀ``; a state component never measured since :meth:`reset` is
@@ -39,6 +56,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from itertools import combinations
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -59,10 +77,12 @@ from fusionodom.geometry import exp, exp_jacobian, log, log_jacobian
 from fusionodom.registry import register_fuser
 
 __all__ = [
+    "Disagreement",
     "KalmanConfig",
     "KalmanFuser",
     "MEASUREMENT_JACOBIANS",
     "TwistMeasurement",
+    "disagreement",
     "twist_measurement",
 ]
 
@@ -82,7 +102,9 @@ class KalmanConfig:
             the matcher out in campus turns; on a training log (mixed, seed 11) 2 gave
             1.89 % / 11.4 °/km against 4.66 % / 19.6 °/km (``docs/results.md``).
         gate_probability: chi-square gate probability (e.g. 0.99 rejects innovations
-            beyond the 99th percentile); ``None`` disables gating.
+            beyond the 99th percentile), of the gate against the prediction and of the
+            test between two estimates; ``None`` disables both (every estimate is
+            applied: a plain Kalman filter).
         measurement_jacobian: ``"first-order"`` or ``"dt-scaling"`` (module docstring).
         max_rejected_steps: after this many consecutive steps with a state component
             whose every observing estimate was gated out, the filter re-initialises
@@ -173,6 +195,67 @@ def twist_measurement(
     return TwistMeasurement(z=z_full[obs].reshape(-1, 1), H=H, R=0.5 * (R + R.T), observed=obs)
 
 
+@dataclass(frozen=True, kw_only=True)
+class Disagreement:
+    """How two twist measurements ``a``, ``b`` differ on the components both observe.
+
+    With ``Δ = z_a − z_b`` on those components (m/s, m/s, rad/s):
+
+    Attributes:
+        nis: ``Δᵀ (R_a + R_b)⁻¹ Δ``; chi-square with ``dof`` degrees of freedom when
+            both are right within their covariances.
+        dof: how many components both observe.
+        surprise_a: ``Δᵀ R_a⁻¹ Δ``: how far ``b``'s value lies in ``a``'s own error
+            scale (large: ``a`` claims to exclude ``b``'s value).
+        surprise_b: ``Δᵀ R_b⁻¹ Δ``, the same for ``b``.
+
+    """
+
+    nis: float
+    dof: int
+    surprise_a: float
+    surprise_b: float
+
+
+def disagreement(a: TwistMeasurement, b: TwistMeasurement) -> Disagreement | None:
+    """Compare two measurements on their shared components; ``None`` if they share none."""
+    shared = a.observed & b.observed
+    if not shared.any():
+        return None
+    ia = np.flatnonzero(shared[a.observed])  # rows of a (and b) for the shared components
+    ib = np.flatnonzero(shared[b.observed])
+    d = a.z[ia, 0] - b.z[ib, 0]
+    ra = a.R[np.ix_(ia, ia)]  # the marginal covariance of the shared rows
+    rb = b.R[np.ix_(ib, ib)]
+    return Disagreement(
+        nis=float(d @ np.linalg.solve(ra + rb, d)),
+        dof=int(shared.sum()),
+        surprise_a=float(d @ np.linalg.solve(ra, d)),
+        surprise_b=float(d @ np.linalg.solve(rb, d)),
+    )
+
+
+def _unshared_part(m: TwistMeasurement, other: TwistMeasurement) -> TwistMeasurement | None:
+    """The rows of ``m`` for the components ``other`` does not observe (its marginal)."""
+    own = m.observed & ~other.observed
+    if not own.any():
+        return None
+    rows = np.flatnonzero(own[m.observed])
+    return TwistMeasurement(
+        z=m.z[rows], H=m.H[rows], R=m.R[np.ix_(rows, rows)], observed=own
+    )
+
+
+@dataclass(frozen=True, kw_only=True)
+class _Step:
+    """What one pass of :meth:`KalmanFuser._assimilate` did."""
+
+    accepted: tuple[str, ...]
+    losers: dict[str, str]
+    nis: dict[str, float]
+    kept: NDArray[np.bool_]
+
+
 @register_fuser("kalman")
 class KalmanFuser(ConfiguredFuser[KalmanConfig]):
     """A constant-velocity Kalman filter with chi-square gating (see the module docstring).
@@ -222,46 +305,33 @@ class KalmanFuser(ConfiguredFuser[KalmanConfig]):
             for k, e in usable.items()
         }
         meas = {k: m for k, m in meas.items() if m.observed.any()}
-        info: dict[str, object] = {}
-        # Most consistent first, so one outlier cannot drag the state before being tested.
-        order = sorted(meas, key=lambda k: (self._nis(meas[k]), k))
-        accepted: list[str] = []
-        rejected: list[str] = []
-        for k in order:
-            m = meas[k]
-            nis = self._nis(m)
-            info[f"nis_{k}"] = nis
-            dof = m.H.shape[0]
-            gate = np.inf if cfg.gate_probability is None else chi2.ppf(cfg.gate_probability, dof)
-            if nis > gate:
-                rejected.append(k)
-                continue
-            kf.update(m.z, R=m.R, H=m.H)
-            accepted.append(k)
-
+        step = self._assimilate(meas)
         reinitialised = False
         # A state component that some valid estimate observes but no accepted one does
         # (all estimates rejected; or Doppler accepted while the only θ-observing matcher
         # is rejected) is running on prediction alone against its own sensor.
-        seen = np.any([meas[k].observed for k in order], axis=0)
-        kept = np.any([meas[k].observed for k in accepted], axis=0) if accepted else False
-        if np.any(seen & ~kept):
+        if self._lost(meas, step):
             self._rejected_run += 1
             if self._rejected_run >= cfg.max_rejected_steps:
-                # Lost track (e.g. a real acceleration beyond the model): start afresh.
+                # Lost track (e.g. a real acceleration beyond the model): start afresh
+                # from this step's estimates alone, conflicts resolved without a
+                # prediction (by their covariances).
                 kf.P = np.eye(3) * UNOBSERVED_VARIANCE
-                for k in order:
-                    kf.update(meas[k].z, R=meas[k].R, H=meas[k].H)
-                accepted, rejected, reinitialised = order, [], True
+                step = self._assimilate(meas)
+                reinitialised = True
                 self._rejected_run = 0
         else:
             self._rejected_run = 0
+        rejected = [k for k in meas if k not in step.accepted]
         self._rejected_total += len(rejected)
+        info: dict[str, object] = {f"nis_{k}": v for k, v in step.nis.items()}
         for k in usable:
             info[f"gated_{k}"] = 1.0 if k in rejected else 0.0
+        for k in meas:
+            info[f"conflict_{k}"] = 1.0 if k in step.losers else 0.0
         info.update(
             {
-                "accepted": ",".join(accepted),
+                "accepted": ",".join(step.accepted),
                 "rejected": float(len(rejected)),
                 "rejected_total": float(self._rejected_total),
                 "reinitialised": 1.0 if reinitialised else 0.0,
@@ -269,6 +339,73 @@ class KalmanFuser(ConfiguredFuser[KalmanConfig]):
         )
         mean, cov = self._relative_pose(dt)
         return Estimate(mean=mean, cov=cov, name=self.name, info=info)
+
+    def _gate(self, dof: int) -> float:
+        """The chi-square gate for ``dof`` components (``inf`` without gating)."""
+        p = self.config.gate_probability
+        return np.inf if p is None else float(chi2.ppf(p, dof))
+
+    def _assimilate(self, meas: Mapping[str, TwistMeasurement]) -> _Step:
+        """Resolve conflicts, then gate and apply the rest, most consistent first."""
+        kf = self._kf
+        nis0 = {k: self._nis(m) for k, m in meas.items()}
+        losers = self._resolve_conflicts(meas, nis0)
+        nis = {k: nis0[k] for k in losers}
+        accepted: list[str] = []
+        applied: list[NDArray[np.bool_]] = []
+        # Most consistent first, so one outlier cannot drag the state before being tested.
+        for k in sorted((k for k in meas if k not in losers), key=lambda k: (nis0[k], k)):
+            m = meas[k]
+            nis[k] = self._nis(m)
+            if nis[k] > self._gate(m.H.shape[0]):
+                continue
+            kf.update(m.z, R=m.R, H=m.H)
+            accepted.append(k)
+            applied.append(m.observed)
+        # A loser still measures what its winner cannot see (the matcher's θ against
+        # Doppler), through the marginal of those rows, gated like any measurement.
+        for k, winner in sorted(losers.items()):
+            part = _unshared_part(meas[k], meas[winner])
+            if part is None or self._nis(part) > self._gate(part.H.shape[0]):
+                continue
+            kf.update(part.z, R=part.R, H=part.H)
+            applied.append(part.observed)
+        kept = np.any(applied, axis=0) if applied else np.zeros(3, dtype=bool)
+        return _Step(accepted=tuple(accepted), losers=dict(losers), nis=nis, kept=kept)
+
+    def _resolve_conflicts(
+        self, meas: Mapping[str, TwistMeasurement], nis: Mapping[str, float]
+    ) -> dict[str, str]:
+        """Which estimates lose a pairwise conflict, each mapped to the one it lost to."""
+        if self.config.gate_probability is None:
+            return {}
+        pairs = []
+        for a, b in combinations(sorted(meas), 2):
+            d = disagreement(meas[a], meas[b])
+            if d is not None and d.nis > self._gate(d.dof):
+                pairs.append((d.nis, a, b, d))
+        losers: dict[str, str] = {}
+        # The sharpest conflict first; an estimate that already lost is out of the rest.
+        for _, a, b, d in sorted(pairs, key=lambda t: -t[0]):
+            if a in losers or b in losers:
+                continue
+            pass_a = nis[a] <= self._gate(meas[a].H.shape[0])
+            pass_b = nis[b] <= self._gate(meas[b].H.shape[0])
+            if pass_a != pass_b:
+                loser = b if pass_a else a  # the prediction decides
+            else:
+                # The prediction cannot tell (at the start, after a re-initialisation,
+                # or both far from it): keep the estimate the other lies farther from
+                # in its own error scale, i.e. drop the broader one along the conflict.
+                loser = a if d.surprise_a < d.surprise_b else b
+            losers[loser] = b if loser == a else a
+        return losers
+
+    @staticmethod
+    def _lost(meas: Mapping[str, TwistMeasurement], step: _Step) -> bool:
+        """Whether a component some estimate observes was measured by none this step."""
+        seen = np.any([m.observed for m in meas.values()], axis=0)
+        return bool(np.any(seen & ~step.kept))
 
     def _nis(self, m: TwistMeasurement) -> float:
         """Normalised innovation squared ``yᵀ S⁻¹ y`` of ``m`` against the current state."""

@@ -218,7 +218,7 @@ def profile(task: str, name: str) -> DaveTrainConfig | MaskTrainConfig:
         net=MaskNetConfig(backbone="test_resnet", stride=8, aspp_channels=32, norm="batch"),
         cart_pixels=128,
         resolution_m=0.5,
-        deskew=DeskewSettings(velocity_source="previous", refine=False),
+        deskew=DeskewSettings(velocity_source="previous"),
         matcher=MatcherSettings(max_translation_m=8.0, n_angles=180, resolve_180=False),
         optim=OptimConfig(lr=1e-3, batch_size=8, epochs=100, num_workers=1),
     )
