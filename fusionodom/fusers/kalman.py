@@ -21,19 +21,20 @@ the observed rows (``H`` selects them), so they add no information.
 
 Two estimates that observe a component in common are first tested against each
 other, without the filter: ``Δᵀ (R_a + R_b)⁻¹ Δ > χ²_m(gate_probability)`` on the ``m``
-shared components (:func:`disagreement`) means they cannot both be right. One of the
-pair is then set aside, its *loser*. The prediction decides when it can: when exactly
-one of the two passes the gate against the prediction, the other loses. When it cannot
-(both pass: at the start, after a re-initialisation, or whenever the state is too
-uncertain to tell; or both fail), the broader one along the disagreement loses, the one
-whose own error scale puts the other's value nearer (``Δᵀ R⁻¹ Δ`` smaller): a robust
-kernel on both residuals (the ``pose-graph`` fuser's Cauchy) settles on the tighter one
-in the same way. Without this test, whichever estimate was applied first to the
-uninformative initial state decided the state, and the gate against the prediction
-kept it so: in the tunnel, a scan matcher stuck near zero motion, and Doppler was
-rejected in every frame (``docs/results.md``). A loser still measures the components
-its winner does not observe (the matcher's θ against Doppler), through the marginal of
-those rows.
+shared components (:func:`disagreement`) means they cannot both be right, and one of
+the pair, its *loser*, is set aside. Where the filter predicts those components, the
+prediction decides: the one with the smaller chi-square tail probability of its
+innovation loses (what applying the most consistent first and gating the next used to
+decide). Where it does not (the uninformative state at the start and after a
+re-initialisation), the broader one along the disagreement loses, the one whose own
+error scale puts the other's value nearer (``Δᵀ R⁻¹ Δ`` smaller), as a robust kernel
+on both residuals (the ``pose-graph`` fuser's Cauchy) settles on the tighter one.
+Without that second rule the first estimate applied to the uninformative state decided
+it, whichever it was (the order by NIS against a 10⁶ prior variance is arbitrary), and
+the gate against the prediction kept it so: in the tunnel, a scan matcher stuck near
+zero motion, with Doppler rejected in every frame (``docs/results.md``). A loser still
+measures the components its winner does not observe (the matcher's θ against Doppler),
+through the marginal of those rows, gated like any measurement.
 
 The others are applied one after another (filterpy's ``update`` with per-call ``H``,
 ``R``), most consistent first (smallest normalised innovation squared against the
@@ -389,14 +390,17 @@ class KalmanFuser(ConfiguredFuser[KalmanConfig]):
         for _, a, b, d in sorted(pairs, key=lambda t: -t[0]):
             if a in losers or b in losers:
                 continue
-            pass_a = nis[a] <= self._gate(meas[a].H.shape[0])
-            pass_b = nis[b] <= self._gate(meas[b].H.shape[0])
-            if pass_a != pass_b:
-                loser = b if pass_a else a  # the prediction decides
+            shared = meas[a].observed & meas[b].observed
+            if np.all(np.diag(self._kf.P)[shared] < UNOBSERVED_THRESHOLD):
+                # The prediction decides: the one it finds the less likely loses
+                # (chi-square tail probabilities, as the two may differ in dof).
+                tail_a = chi2.logsf(nis[a], meas[a].H.shape[0])
+                tail_b = chi2.logsf(nis[b], meas[b].H.shape[0])
+                loser = a if tail_a < tail_b else b
             else:
-                # The prediction cannot tell (at the start, after a re-initialisation,
-                # or both far from it): keep the estimate the other lies farther from
-                # in its own error scale, i.e. drop the broader one along the conflict.
+                # No prediction of these components (at the start, after a
+                # re-initialisation): keep the estimate the other lies farther from in
+                # its own error scale, i.e. set aside the broader one along the conflict.
                 loser = a if d.surprise_a < d.surprise_b else b
             losers[loser] = b if loser == a else a
         return losers
