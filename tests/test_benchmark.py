@@ -315,6 +315,7 @@ def test_scan_matching_rows_match_the_mask_training_profile(name):
                                                        **opts["deskew"]))
     assert (cfg.cart_pixels, cfg.cart_resolution_m) == (mask.cart_pixels, mask.resolution_m)
     assert cfg.deskew.velocity_source == mask.deskew.velocity_source == "previous"
-    # The rows keep the refine pass: without it the previous-estimate de-skew diverges
-    # (benchmark/config.py); the cpu mask profile trains without it.
-    assert cfg.deskew.refine
+    # Both keep the refine pass: without it the previous-estimate de-skew diverges
+    # after one failed frame (benchmark/config.py), in the masks' training and their rows.
+    assert cfg.deskew.refine and mask.deskew.refine
+    assert cfg.deskew == mask.deskew

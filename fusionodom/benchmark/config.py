@@ -135,10 +135,9 @@ class BenchmarkConfig:
 def _scan_matching(profile: str) -> dict[str, Any]:
     """Scan-matching options of the paper's rows: the masks' image, and no Doppler.
 
-    The same image and de-skew velocity source as the profile's mask training
+    The same image and de-skew settings as the profile's mask training
     (``fusionodom.train.profile("mask", profile)``; ``tests/test_benchmark.py`` checks
-    they agree), so ``raw`` against a mask row measures the mask (and, at ``cpu``, the
-    mask's de-skew without the refine pass). Every row
+    they agree), so ``raw`` against a mask row measures the mask alone. Every row
     matches with the estimator's default matcher: the ``cpu`` mask training's coarser
     matcher (180 angles, no 180° disambiguation, chosen for training speed) made the raw
     matcher fail on most campus frames when used at inference too (79 % in a first
@@ -152,10 +151,10 @@ def _scan_matching(profile: str) -> dict[str, Any]:
             "cart_resolution_m": 0.5,
             "deskew": {"velocity_source": "previous"},
         }
-    # With the refine pass: without it, de-skewing with the previous estimate feeds a
-    # failed frame's motion into the next image and the matcher diverges (campus test
-    # log of seed 0 at 128 px: 75.9 % and 113 of 159 frames catastrophic without
-    # refine, 2.28 % and 0 with it). The cpu mask profile still trains without refine.
+    # With the refine pass (the estimator's default, and the cpu mask profile's):
+    # without it, de-skewing with the previous estimate feeds a failed frame's motion
+    # into the next image and the matcher diverges (campus test log of seed 0 at 128 px:
+    # 75.9 % and 113 of 159 frames catastrophic without refine, 2.28 % and 0 with it).
     return {
         "cart_pixels": 128,
         "cart_resolution_m": 0.5,

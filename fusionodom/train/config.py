@@ -20,9 +20,14 @@ Choices the paper leaves open are fields here, each with the value used and why:
   inference; the checkpoint records them and ``create_estimator("correlative",
   mask=CKPT)`` adopts them. Both profiles de-skew with the matcher's previous estimate
   (``velocity_source="previous"``): the paper's masks use no Doppler velocity, and the
-  benchmark's scan-matching rows are configured so. ``cpu`` also leaves out the second
-  (``refine``) pass, which triples the per-scan cost at inference (2.9 against 8.5
-  scans/s for the matcher with G, ``benchmarks/bench_learned.py``).
+  benchmark's scan-matching rows are configured so. Both keep the second (``refine``)
+  pass, which re-images the current scan with the pair's own estimate: without it a
+  failed frame's motion distorts the next image, which then fails too (the ``cpu``
+  profile trained without it, and its masks diverged: ``docs/results.md``, benchmark
+  section). It costs little next to DAVE-NN: 5.8 against 6.0 scans/s for G's matcher
+  plus DAVE-NN at the ``cpu`` profile (``benchmarks/bench_learned.py --profiles
+  --threads 1``, a checkpoint with refine against one without, one torch thread, on
+  the shared 2-core machine at load ≈ 6).
 """
 
 from __future__ import annotations
