@@ -12,6 +12,7 @@ from learned_fixtures import tiny_dave, tiny_log
 
 import fusionodom
 from fusionodom.core import ScoreGrid1D
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.errors import ConfigError, EstimatorError
 from fusionodom.estimators.dave import sweep_period_us
 from fusionodom.estimators.learned import DaveInputConfig, DaveNet, dave_input, save_checkpoint
@@ -133,6 +134,32 @@ def test_estimate_integrates_the_previous_sweep_and_carries_its_logits(tmp_path,
     # The t_x grid is the previous scan's log-probabilities (rescaled by Δt / P ≈ 1).
     lp = logits[0] - np.log(np.exp(logits[0] - logits[0].max()).sum()) - logits[0].max()
     assert np.abs(e.grids["tx"].logits - lp).max() < 0.05
+
+
+def test_theta_is_unobserved_by_default_and_the_network_variance_on_request(tmp_path, logs):
+    cfg = tiny_dave()
+    _save_random(tmp_path / "d.pt", cfg, seed=4)
+    lg = RadarLog(logs[0])
+    a, b = lg[2], lg[3]
+    default = fusionodom.create_estimator("dave", checkpoint=str(tmp_path / "d.pt"))
+    network = fusionodom.create_estimator(
+        "dave", checkpoint=str(tmp_path / "d.pt"), rotation="network"
+    )
+    e, n = default.estimate(a, b), network.estimate(a, b)
+    assert e.cov[2, 2] == UNOBSERVED_VARIANCE
+    # The means and the translation variances do not depend on the option.
+    np.testing.assert_array_equal(e.mean, n.mean)
+    np.testing.assert_array_equal(e.cov[:2, :2], n.cov[:2, :2])
+    # "network": the θ bin distributions' variances over the sweep, scaled to Δt (λ ≈ 0).
+    lam = n.info["weight_current"]
+    dt = b.timestamp - a.timestamp
+    var_prev = network.motion(a).var[2] * (dt / sweep_period_us(a)) ** 2
+    var_cur = network.motion(b).var[2] * (dt / sweep_period_us(b)) ** 2
+    np.testing.assert_allclose(
+        n.cov[2, 2], (1 - lam) ** 2 * var_prev + lam**2 * var_cur, rtol=1e-9
+    )
+    with pytest.raises(ConfigError, match="rotation"):
+        fusionodom.create_estimator("dave", checkpoint=str(tmp_path / "d.pt"), rotation="x")
 
 
 def test_dave_needs_a_checkpoint_and_refuses_others(tmp_path):

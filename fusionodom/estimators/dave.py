@@ -35,9 +35,10 @@ import torch
 from numpy.typing import NDArray
 
 from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, invalid_estimate
+from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import grid_moments
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError
+from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.doppler import VelocityFit, integrate_interval
 from fusionodom.estimators.learned import (
     AXES,
@@ -48,7 +49,10 @@ from fusionodom.estimators.learned import (
 from fusionodom.estimators.scan_cache import ScanCache
 from fusionodom.registry import register_estimator
 
-__all__ = ["DaveConfig", "DaveEstimator", "ScanMotion", "sweep_period_us"]
+__all__ = ["DAVE_ROTATION", "DaveConfig", "DaveEstimator", "ScanMotion", "sweep_period_us"]
+
+#: Choices of :attr:`DaveConfig.rotation`.
+DAVE_ROTATION = ("unobserved", "network")
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -59,11 +63,20 @@ class DaveConfig:
         checkpoint: path of a checkpoint from ``fusionodom train dave`` (required).
         device: ``cpu``, ``cuda`` or ``auto``.
         cache_size: number of scans whose network output is kept.
+        rotation: what the estimate's θ variance says. ``"unobserved"`` (default): the
+            network's θ is kept as the mean and in ``grids["theta"]``, but its variance is
+            ``UNOBSERVED_VARIANCE``, because a scan's Doppler zig-zag carries no yaw rate
+            (paper, Sec. V-D) and the network's θ distribution claims what it cannot
+            know: after the ``cpu`` training it reported σ ≈ 0.002 rad while ~0.1 rad
+            off in turns, and the ``kalman`` fuser followed it (validation log mixed,
+            seed 2001: 4.96 % against 1.19 % with θ unobserved). ``"network"``: the
+            bin distribution's variance, as for ``t_x`` and ``t_y``.
     """
 
     checkpoint: str | None = None
     device: str = "cpu"
     cache_size: int = 4
+    rotation: str = "unobserved"
 
     def __post_init__(self) -> None:
         if self.checkpoint is None:
@@ -73,6 +86,7 @@ class DaveConfig:
                 "`fusionodom train dave`"
             )
         object.__setattr__(self, "checkpoint", str(self.checkpoint))
+        check_choice("dave option rotation", self.rotation, DAVE_ROTATION)
         resolve_device(self.device)
 
 
@@ -182,6 +196,8 @@ class DaveEstimator:
             mean[i] = motion.translation[0]
             var[i] = motion.cov[0, 0]
             lam = motion.weight_current
+        if self.config.rotation == "unobserved":
+            var[2] = UNOBSERVED_VARIANCE
         dt = float(t1 - t0)
         grids = {
             axis: self._grid(i, [prev, cur], [1.0 - lam, lam], dt) for i, axis in enumerate(AXES)
@@ -192,7 +208,7 @@ class DaveEstimator:
             "input": self.input_config.kind,
             "checkpoint": self.config.checkpoint,
             "theta": "from the network's θ head; Doppler does not observe rotation (paper, "
-            "Sec. V-D), so expect a broad distribution",
+            f"Sec. V-D); variance: {self.config.rotation}",
         }
         for tag, m in (("", cur), ("_prev", prev)):
             for i, axis in enumerate(AXES):
