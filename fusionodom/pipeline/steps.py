@@ -12,7 +12,9 @@ Columns, in order (``docs/results.md`` explains how to read them):
 - ``fuser_valid`` and ``fuser_<key>`` for each number or flag in the fused estimate's
   ``info``: for ``softmax`` ``fuser_w_<name>`` (the weight estimator ``<name>`` got on
   t_x) and ``fuser_c_<name>`` (its confidence c); for ``kalman`` ``fuser_gated_<name>``
-  (1 when the chi-square gate rejected it) and ``fuser_nis_<name>``; for ``pose-graph``
+  (1 when it was not applied: gated out or set aside in a conflict), ``fuser_nis_<name>``
+  and ``fuser_conflict_<name>`` (1 when it disagreed with another estimate beyond the
+  gate and was set aside); for ``pose-graph``
   ``fuser_weight_<name>`` (the robust kernel's weight at the solution, 1 = fully used)
   and ``fuser_residual_<name>`` (whitened residual). Text diagnostics are left out.
   A key a step does not report is empty in that row.
