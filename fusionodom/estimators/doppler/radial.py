@@ -202,11 +202,14 @@ def _bearing_offsets(
     ok &= np.abs(span - 4.0 * step) <= 0.5 * step
     if step <= 0 or not np.any(ok):
         return np.zeros(local.size)
-    q = torch.from_numpy(scan.power[:, lo:hi])
+    # Rows indexed in numpy: the copies are writable (the scan's power may be a
+    # read-only memory map, which torch.from_numpy warns about).
+    q = scan.power[:, lo:hi]
     # ∂ ln P / ∂α per bin (nepers per rad) from the rows two away (same chirp).
     to_neper = np.log(10.0) / (10.0 * settings.counts_per_db)
     scale = torch.from_numpy(np.where(ok, to_neper / np.where(ok, span, 1.0), 0.0)).float()
-    grad = (q[jp].float() - q[jm].float()) * scale[:, None]
+    diff = q[jp].astype(np.float32) - q[jm].astype(np.float32)
+    grad = torch.from_numpy(diff) * scale[:, None]
     # Correlation weights at the peak: a(r) b(r + s), the bins that make the match. Row
     # b at r + s for every pair: a view of all shifts of the zero-padded rows, indexed.
     k = np.round(shift).astype(np.int64)
