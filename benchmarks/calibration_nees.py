@@ -22,6 +22,7 @@ sys.path.insert(0, str(ROOT))
 
 from fusionodom import create_estimator  # noqa: E402
 from fusionodom.core.estimate import UNOBSERVED_THRESHOLD  # noqa: E402
+from fusionodom.estimators.base import estimate_pair  # noqa: E402
 from fusionodom.geometry import log as se2_log  # noqa: E402
 from fusionodom.metrics import calibration  # noqa: E402
 from fusionodom.sim import simulate_route  # noqa: E402
@@ -69,7 +70,8 @@ def main() -> None:
             est = create_estimator(name)
             mu, sd, gt = [], [], []
             for k in range(1, len(items)):
-                e = est.estimate(items[k - 1][0], items[k][0])
+                nxt = items[k + 1][0] if k + 1 < len(items) else None
+                e = estimate_pair(est, items[k - 1][0], items[k][0], nxt)
                 if e.valid:
                     mu.append(e.mean)
                     sd.append(e.std)
