@@ -308,6 +308,16 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         "`deskew.lookahead=0` gives the causal matcher (yaw RMS 0.114° / 0.138° instead of "
         "0.068° / 0.081° on campus / mixed seed 1). Streaming callers (`Pipeline.step`, the "
         "replay environment's agent) get the causal estimates anyway.")
+    add("- **Doppler bearing correction** (`RadialSettings.beam_width_deg`, default 1.8; "
+        "docs/estimators.md, issue 9): each pair's measurement is attributed to the "
+        "power-weighted bearing of its returns, which removed the tunnel's v_x scale bias "
+        "(−0.126 % → −0.016 %, seed 3). It costs about half the radial stage again "
+        "(measured when it landed: 51 → 79 ms CPU per 400×3600 scan) and is why the "
+        "Doppler-alone 400×2000 target, met before it (55.6 scans/s at main 4bfe382), is "
+        "missed now. `beam_width_deg=0` turns it off. Not yet optimised: its six "
+        "element-wise passes over the (pairs × bins) arrays could be three (fold the "
+        "per-row gradient scale out of the sums and take the weighted sums as row dot "
+        "products of `prof·∂P` with the shifted rows).")
     add("- **Start-up**: `import fusionodom` imports no torch, GTSAM, filterpy, Gymnasium, "
         "timm, OpenCV or numpy; registry entries are `\"module:attribute\"` strings loaded "
         "on first use, and the command line imports only the chosen subcommand's module.")
