@@ -1,0 +1,81 @@
+"""Fit the correlative estimator's ``covariance_temperature`` τ_p on a training log.
+
+The translation covariance of the scan matcher is ``τ_p (1 − C*) H⁻¹`` plus the spread of
+the volume's local maxima (``fusionodom/estimators/correlative/covariance.py``); τ_p is
+the one calibrated constant. This script simulates the training log (never a reporting
+or test log), runs the estimator as ``Pipeline.run`` does (with the next scan, so the
+default lookahead de-skew applies) once per candidate τ_p and prints, per section of the
+route (campus, car park, link, tunnel), the t_x NEES ``mean((err/σ)²)`` and the fraction
+inside 2σ. Pick the τ_p that puts the feature-rich sections (campus, wall / car park)
+inside [0.5, 2]; the tunnel and the open link are not matcher territory.
+
+    python benchmarks/fit_covariance_temperature.py --route mixed --duration 90 --seed 11 \
+        --taus 0.001 0.0015 0.002 0.003
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+from tqdm.auto import tqdm
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from calibration_nees import simulated  # noqa: E402
+
+from fusionodom import create_estimator  # noqa: E402
+from fusionodom.estimators.base import estimate_pair  # noqa: E402
+from fusionodom.metrics import calibration  # noqa: E402
+from fusionodom.sim.routes import build_route  # noqa: E402
+
+
+def section_of_pairs(items: list, route: str, duration: float, seed: int) -> np.ndarray:
+    """The section kind of each pair (scan k−1 → k), by the distance travelled at scan k."""
+    scene = build_route(route, duration_s=duration, seed=seed)
+    starts = np.array([s for s, _ in scene.sections])
+    kinds = [k for _, k in scene.sections]
+    steps = [float(np.hypot(*t.relative[:2])) for _, t in items[1:]]
+    dist = np.cumsum(steps)
+    return np.array([kinds[i] for i in np.searchsorted(starts, dist, side="right") - 1])
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--route", default="mixed", help="training route (default mixed)")
+    ap.add_argument("--duration", type=float, default=90.0, help="seconds (default 90)")
+    ap.add_argument("--seed", type=int, default=11, help="training seed (default 11)")
+    ap.add_argument(
+        "--taus", type=float, nargs="+", default=[0.001, 0.0015, 0.002, 0.003],
+        help="candidate τ_p values (default 0.001 0.0015 0.002 0.003)",
+    )  # fmt: skip
+    ap.add_argument("--cache", type=Path, default=None, help="keep simulated scans here")
+    args = ap.parse_args()
+    items = simulated(args.route, args.duration, args.seed, args.cache)
+    kind = section_of_pairs(items, args.route, args.duration, args.seed)
+    gt = np.array([t.relative for _, t in items[1:]])
+    print("| τ_p | section | frames | t_x NEES | t_x in 2σ | t_x RMS (m) | median σ_x (m) |")
+    print("|---:|---|---:|---:|---:|---:|---:|")
+    for tau in args.taus:
+        est = create_estimator("correlative", covariance_temperature=tau)
+        mu = np.full((len(items) - 1, 3), np.nan)
+        sd = np.full((len(items) - 1, 3), np.nan)
+        for k in tqdm(range(1, len(items)), desc=f"τ_p={tau:g}", leave=False):
+            nxt = items[k + 1][0] if k + 1 < len(items) else None
+            e = estimate_pair(est, items[k - 1][0], items[k][0], nxt)
+            if e.valid:
+                mu[k - 1], sd[k - 1] = e.mean, e.std
+        for sec in dict.fromkeys(kind):
+            m = kind == sec
+            c = calibration(gt[m], mu[m], sd[m])["tx"]
+            print(
+                f"| {tau:g} | {sec} | {c.frames} | {c.nees:.2f} | {c.within_2sigma:.2f} | "
+                f"{c.rms_error:.4f} | {c.median_sigma:.4f} |"
+            )
+
+
+if __name__ == "__main__":
+    main()
