@@ -49,7 +49,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import torch
-import torch.nn.functional as nnf
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
@@ -190,6 +189,17 @@ def _bearing_offsets(
     ``rows``: the scan rows of ``prof``'s rows; pair k is ``prof`` rows ``local[k]`` and
     ``local[k] + 1`` with shift ``shift[k]`` (bins, second relative to first). Zero for
     pairs whose rows lack same-chirp rows two away on both sides at regular spacing.
+
+    With ``a, b`` the pair's profiles, ``s`` its shift rounded to bins and ``D_j =
+    P_{j+2} − P_{j−2}`` a row's power difference (counts), the row's gradient is ``c_j D_j``
+    with one scale ``c_j`` (nepers per count per rad) for the whole row, so the
+    correlation-weighted mean gradient
+
+        Σ a(r) b(r+s) (c_a D_a(r) + c_b D_b(r+s)) / (2 Σ a(r) b(r+s))
+
+    takes three dot products per pair, ``⟨a, b_s⟩``, ``⟨a D_a, b_s⟩`` and ``⟨a, (b D_b)_s⟩``
+    (``x_s(r) = x(r + s)``, zero outside the window): a batched product of ``[a, a D_a]``
+    with ``[b, b D_b]_s``.
     """
     a_n = scan.num_azimuths
     az = np.unwrap(scan.azimuths.astype(np.float64))
@@ -200,30 +210,44 @@ def _bearing_offsets(
     span = az[jp] - az[jm]
     ok &= (scan.chirp[jm] == scan.chirp[rows]) & (scan.chirp[jp] == scan.chirp[rows])
     ok &= np.abs(span - 4.0 * step) <= 0.5 * step
-    if step <= 0 or not np.any(ok):
-        return np.zeros(local.size)
-    # Rows indexed in numpy: the copies are writable (the scan's power may be a
-    # read-only memory map, which torch.from_numpy warns about).
+    out = np.zeros(local.size)
+    pair = np.flatnonzero(ok[local] & ok[local + 1])
+    if step <= 0 or pair.size == 0:
+        return out
+    fa = local[pair]
+    # Every pair (i, i + 1) from the first to the last of these: [a, a D_a] of all of
+    # them is then a view (no copy), at the price of also computing the pairs not asked
+    # for (rejected ones, a quarter or so), whose shift is set to 0.
+    p0, p1 = int(fa.min()), int(fa.max()) + 1
+    k = np.zeros(p1 - p0, np.int64)
+    k[fa - p0] = np.round(shift[pair])
+    lag = int(np.abs(k).max())
+    n, m, w = hi - lo, p1 - p0 + 1, hi - lo + 2 * lag
+    # [P, P·D] of rows p0 … p1, zero-padded by the largest shift on both sides. D of
+    # integer counts is exact in int16; rows without both neighbours get D = 0 (their
+    # pairs are not asked for).
     q = scan.power[:, lo:hi]
-    # ∂ ln P / ∂α per bin (nepers per rad) from the rows two away (same chirp).
+    sl = slice(p0, p1 + 1)
+    d = np.subtract(q[jp[sl]], q[jm[sl]], dtype=np.int16)
+    d[~ok[sl]] = 0
+    buf = prof.new_empty((m, 2, w))
+    buf[:, :, :lag] = 0.0
+    buf[:, :, lag + n :] = 0.0
+    core = buf[:, :, lag : lag + n]
+    core[:, 0] = prof[sl]
+    torch.mul(prof[sl], torch.from_numpy(d), out=core[:, 1])
+    # b_s of pair i: the n values of buf's flat storage from row i + 1's channel start
+    # plus lag + s (inside its zero padding for any |s| <= lag), via one index_select on
+    # a sliding view of the flat buffer (a gather of the two channels of every pair).
+    start = (2 * np.arange(1, m)[:, None] + np.arange(2)) * w + (k + lag)[:, None]
+    b = torch.index_select(buf.view(-1).unfold(0, n, 1), 0, torch.from_numpy(start.ravel()))
+    g = torch.bmm(core[:-1], b.view(m - 1, 2, n).transpose(1, 2))[fa - p0].double().numpy()
     to_neper = np.log(10.0) / (10.0 * settings.counts_per_db)
-    scale = torch.from_numpy(np.where(ok, to_neper / np.where(ok, span, 1.0), 0.0)).float()
-    diff = q[jp].astype(np.float32) - q[jm].astype(np.float32)
-    grad = torch.from_numpy(diff) * scale[:, None]
-    # Correlation weights at the peak: a(r) b(r + s), the bins that make the match. Row
-    # b at r + s for every pair: a view of all shifts of the zero-padded rows, indexed.
-    k = np.round(shift).astype(np.int64)
-    lag = int(np.abs(k).max()) if k.size else 0
-    n = prof.shape[-1]
-    fa = torch.from_numpy(local)
-    sel = (fa + 1, torch.from_numpy(k + lag))
-    b = nnf.pad(prof, (lag, lag)).unfold(-1, n, 1)[sel]
-    gb = nnf.pad(grad, (lag, lag)).unfold(-1, n, 1)[sel]
-    w = prof[fa] * b
-    mean_grad = (w * (grad[fa] + gb)).sum(-1) / (2.0 * w.sum(-1).clamp_min(1e-12))
-    both = torch.from_numpy(ok[local] & ok[local + 1])
+    # Nepers per count per rad of the pair's two rows (their spans are > 3.5 steps).
+    num = (to_neper / span[fa]) * g[:, 1, 0] + (to_neper / span[fa + 1]) * g[:, 0, 1]
     var = beam_variance(settings.beam_width_deg, step)
-    return torch.where(both, mean_grad * var, 0.0).double().numpy()
+    out[pair] = var * num / (2.0 * np.maximum(g[:, 0, 0], 1e-12))
+    return out
 
 
 def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasurements:
@@ -264,18 +288,21 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     az_u, az_d = scan.azimuths[up], scan.azimuths[down]
     mid = np.mod(az_u + 0.5 * np.angle(np.exp(1j * (az_d - az_u))) + offset, 2 * np.pi)
     t = 0.5 * (scan.timestamps[up].astype(np.float64) + scan.timestamps[down].astype(np.float64))
-    rows = torch.from_numpy(first[keep] - r0)
-    energy = (prof[rows] + prof[rows + 1]).double()
     ranges = scan.range_offset_m + (lo + torch.arange(hi - lo, dtype=torch.float64) + 0.5) * (
         scan.bin_size_m
     )
-    centroid = (energy @ ranges) / energy.sum(-1).clamp_min(1e-12)
+    # Energy and first moment of each row once, summed per pair (not a copy of both rows
+    # of every pair): the energy-weighted mean range of the pair's two profiles.
+    moments = (prof.double() @ torch.stack([torch.ones_like(ranges), ranges], 1)).numpy()
+    rows = first[keep] - r0
+    e = moments[rows] + moments[rows + 1]
+    centroid = e[:, 1] / np.maximum(e[:, 0], 1e-12)
     return RadialMeasurements(
         azimuth=mid[keep],
         time_us=t[keep],
         u=u[keep],
         peak=peak[keep],
         pairs_total=int(up.size),
-        range_m=centroid.numpy(),
+        range_m=centroid,
         bearing_offset_rad=offset[keep],
     )
