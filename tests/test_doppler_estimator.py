@@ -20,6 +20,7 @@ from fusionodom.estimators.doppler import (
     scan_velocity,
 )
 from fusionodom.io import LogWriter, RadarConfig, RadarLog
+from fusionodom.radar.zigzag import denoise_profiles
 
 T0 = 1_700_000_000_000_000
 KW = dict(bins=1000, bin_size=0.0438, distort=True)
@@ -308,3 +309,71 @@ def test_measurements_are_attributed_to_where_the_beam_sees_the_returns():
     corrected, nominal_err = errors
     assert nominal_err.mean() > 0.15  # the mean azimuths: up to half a row off
     assert corrected.max() < 0.05, corrected.max()
+
+
+def _reference_bearing_offsets(scan, settings, m):
+    """The module docstring's bearing offset of each measurement of ``m``, in float64,
+    one pair at a time: ``σ_b² Σ w (g_a(r) + g_b(r + s)) / (2 Σ w)`` with ``w = a(r) b(r + s)``
+    over the bins where both exist, ``g`` the log-power difference of the rows two away
+    per radian, and zero where a row lacks same-chirp rows two away at regular spacing."""
+    lo = max(0, int(np.floor((settings.min_range_m - scan.range_offset_m) / scan.bin_size_m)))
+    hi = min(scan.num_bins, int(np.ceil((settings.max_range_m - scan.range_offset_m)
+                                        / scan.bin_size_m)))  # fmt: skip
+    power = scan.power[:, lo:hi].astype(np.float64)
+    prof = denoise_profiles(power.astype(np.float32), settings.denoise).astype(np.float64)
+    az = np.unwrap(scan.azimuths.astype(np.float64))
+    step = np.median(np.abs(np.diff(az)))
+    s1 = np.radians(settings.beam_width_deg) / 2.354820045
+    var = s1**2 / 2 + step**2 / 12
+    nepers_per_count = np.log(10.0) / 10.0 / settings.counts_per_db
+
+    def gradient(j):
+        if j < 2 or j + 2 >= scan.num_azimuths:
+            return None
+        if scan.chirp[j - 2] != scan.chirp[j] or scan.chirp[j + 2] != scan.chirp[j]:
+            return None
+        span = az[j + 2] - az[j - 2]
+        if abs(span - 4 * step) > 0.5 * step:
+            return None
+        return nepers_per_count * (power[j + 2] - power[j - 2]) / span
+
+    up, down = neighbour_pairs(scan)
+    t_pair = 0.5 * (scan.timestamps[up].astype(float) + scan.timestamps[down].astype(float))
+    out, n = [], hi - lo
+    for t, u in zip(m.time_us, m.u, strict=True):
+        p = int(np.flatnonzero(t_pair == t)[0])
+        gain = 2 * scan.doppler_beta_s + (scan.timestamps[down[p]] - scan.timestamps[up[p]]) * 1e-6
+        down_vs_up = -u * gain / scan.bin_size_m  # the measured shift, bins
+        i = min(up[p], down[p])
+        s = int(np.round(down_vs_up if i == up[p] else -down_vs_up))  # row i + 1 vs row i
+        ga, gb = gradient(i), gradient(i + 1)
+        if ga is None or gb is None:
+            out.append(0.0)
+            continue
+        r = np.arange(max(0, -s), min(n, n - s))
+        w = prof[i, r] * prof[i + 1, r + s]
+        out.append(var * np.sum(w * (ga[r] + gb[r + s])) / (2 * np.sum(w)))
+    return np.array(out)
+
+
+def test_bearing_offsets_follow_their_formula():
+    # A feature-rich scene on the log-power scale with motion (shifts of both signs,
+    # up to ~25 bins) and an irregular chirp labelling (rows whose rows two away have
+    # the other chirp get no offset): every measurement's offset is the formula's.
+    v = np.array([11.0, -2.0])
+    s = render_scan(
+        rich_scene(4, radius=42.0, n_points=300), (0, 0, 0), body_velocity=v, chirp="even_up",
+        counts_per_db=2.0, noise=1e-3, sigma_az_deg=1.0, **KW,
+    )  # fmt: skip
+    ch = s.chirp.copy()
+    ch[[101, 250]] = ch[[100, 249]]
+    s = s.with_chirp(ch)
+    settings = RadialSettings(counts_per_db=2.0)
+    m = radial_velocities(s, settings)
+    ref = _reference_bearing_offsets(s, settings, m)
+    assert m.count > 200
+    assert 0 < np.sum(ref == 0.0) < 20 and np.max(np.abs(ref)) > np.radians(0.2)
+    np.testing.assert_allclose(m.bearing_offset_rad, ref, rtol=1e-4, atol=1e-6 * np.abs(ref).max())
+    # ... and added to the pair's mean azimuth (rows at (i + ½) 2π/400, pairs at i 2π/400).
+    rows = (m.azimuth - m.bearing_offset_rad) / (2 * np.pi / 400)
+    np.testing.assert_allclose(rows, np.round(rows), atol=1e-6)
