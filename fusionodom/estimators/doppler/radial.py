@@ -190,16 +190,18 @@ def _bearing_offsets(
     ``local[k] + 1`` with shift ``shift[k]`` (bins, second relative to first). Zero for
     pairs whose rows lack same-chirp rows two away on both sides at regular spacing.
 
-    With ``a, b`` the pair's profiles, ``s`` its shift rounded to bins and ``D_j =
-    P_{j+2} − P_{j−2}`` a row's power difference (counts), the row's gradient is ``c_j D_j``
-    with one scale ``c_j`` (nepers per count per rad) for the whole row, so the
-    correlation-weighted mean gradient
+    With ``a, b`` the pair's profiles, ``s`` its shift rounded to bins and ``D_j(r) =
+    P_{j+2}(r) − P_{j−2}(r)`` a row's power difference (counts), the log-power gradient
+    of row ``j`` is ``c_j D_j`` with one scale ``c_j`` (nepers per count per rad) for the
+    whole row, so the correlation-weighted mean gradient is
 
-        Σ a(r) b(r+s) (c_a D_a(r) + c_b D_b(r+s)) / (2 Σ a(r) b(r+s))
+        (c_a Σ w D_a(r) + c_b Σ w D_b(r + s)) / (2 Σ w),   w(r) = a(r) b(r + s),
 
-    takes three dot products per pair, ``⟨a, b_s⟩``, ``⟨a D_a, b_s⟩`` and ``⟨a, (b D_b)_s⟩``
-    (``x_s(r) = x(r + s)``, zero outside the window): a batched product of ``[a, a D_a]``
-    with ``[b, b D_b]_s``.
+    over the bins where ``b(r + s)`` exists. Only bins with ``w ≠ 0`` contribute, and the
+    denoised profiles are mostly exact zeros (about 10 % of bins are not, on simulated
+    logs and the real Boreas scan): the sums run over the nonzero bins of ``a``, with
+    ``b`` and the powers gathered there, not over all (pairs × bins). The cost grows
+    with that fraction (denoising that keeps most bins makes it several times dearer).
     """
     a_n = scan.num_azimuths
     az = np.unwrap(scan.azimuths.astype(np.float64))
@@ -214,39 +216,41 @@ def _bearing_offsets(
     pair = np.flatnonzero(ok[local] & ok[local + 1])
     if step <= 0 or pair.size == 0:
         return out
-    fa = local[pair]
-    # Every pair (i, i + 1) from the first to the last of these: [a, a D_a] of all of
-    # them is then a view (no copy), at the price of also computing the pairs not asked
-    # for (rejected ones, a quarter or so), whose shift is set to 0.
-    p0, p1 = int(fa.min()), int(fa.max()) + 1
-    k = np.zeros(p1 - p0, np.int64)
-    k[fa - p0] = np.round(shift[pair])
-    lag = int(np.abs(k).max())
-    n, m, w = hi - lo, p1 - p0 + 1, hi - lo + 2 * lag
-    # [P, P·D] of rows p0 … p1, zero-padded by the largest shift on both sides. D of
-    # integer counts is exact in int16; rows without both neighbours get D = 0 (their
-    # pairs are not asked for).
-    q = scan.power[:, lo:hi]
-    sl = slice(p0, p1 + 1)
-    d = np.subtract(q[jp[sl]], q[jm[sl]], dtype=np.int16)
-    d[~ok[sl]] = 0
-    buf = prof.new_empty((m, 2, w))
-    buf[:, :, :lag] = 0.0
-    buf[:, :, lag + n :] = 0.0
-    core = buf[:, :, lag : lag + n]
-    core[:, 0] = prof[sl]
-    torch.mul(prof[sl], torch.from_numpy(d), out=core[:, 1])
-    # b_s of pair i: the n values of buf's flat storage from row i + 1's channel start
-    # plus lag + s (inside its zero padding for any |s| <= lag), via one index_select on
-    # a sliding view of the flat buffer (a gather of the two channels of every pair).
-    start = (2 * np.arange(1, m)[:, None] + np.arange(2)) * w + (k + lag)[:, None]
-    b = torch.index_select(buf.view(-1).unfold(0, n, 1), 0, torch.from_numpy(start.ravel()))
-    g = torch.bmm(core[:-1], b.view(m - 1, 2, n).transpose(1, 2))[fa - p0].double().numpy()
+    fa = local[pair]  # prof row of each pair's a
+    n = hi - lo
+    p = prof.numpy()
+    pf = p.reshape(-1)
+    # The nonzero bins r of the a rows, as flat indices f = row · n + r into prof.
+    nz = p != 0
+    is_a = np.zeros(p.shape[0], bool)
+    is_a[fa] = True
+    nz[~is_a] = False
+    f = np.flatnonzero(nz)
+    j = f // n
+    which = np.zeros(p.shape[0], np.int64)
+    which[fa] = np.arange(fa.size)
+    k = which[j]  # the pair of each
+    s = np.round(shift[pair]).astype(np.int64)[k]
+    r = f - j * n
+    t = r + s  # b's bin
+    w = pf[f] * pf[np.clip(f + n + s, 0, pf.size - 1)]  # b(t) where 0 <= t < n
+    sel = np.flatnonzero((t >= 0) & (t < n) & (w != 0))  # about a fifth of a's bins
+    k, w, j, r, t = k[sel], w[sel].astype(np.float64), j[sel], r[sel], t[sel]
+    # D of a at r and of b at r + s from the scan's rows two away (flat indices).
+    q = np.ascontiguousarray(scan.power).reshape(-1)
+    width = scan.power.shape[1]
+    at_a = rows[j] * width + lo + r
+    at_b = rows[j + 1] * width + lo + t
+    d_a = np.subtract(q[at_a + 2 * width], q[at_a - 2 * width], dtype=np.float64)
+    d_b = np.subtract(q[at_b + 2 * width], q[at_b - 2 * width], dtype=np.float64)
+    m = fa.size
     to_neper = np.log(10.0) / (10.0 * settings.counts_per_db)
     # Nepers per count per rad of the pair's two rows (their spans are > 3.5 steps).
-    num = (to_neper / span[fa]) * g[:, 1, 0] + (to_neper / span[fa + 1]) * g[:, 0, 1]
+    num = (to_neper / span[fa]) * np.bincount(k, w * d_a, m) + (
+        to_neper / span[fa + 1]
+    ) * np.bincount(k, w * d_b, m)
     var = beam_variance(settings.beam_width_deg, step)
-    out[pair] = var * num / (2.0 * np.maximum(g[:, 0, 0], 1e-12))
+    out[pair] = var * num / (2.0 * np.maximum(np.bincount(k, w, m), 1e-12))
     return out
 
 
@@ -268,7 +272,7 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     # "down relative to up", negating it where row i is the down row.
     first = np.minimum(up, down)
     r0, r1 = int(first.min()), int(first.max()) + 2
-    x = torch.from_numpy(np.ascontiguousarray(scan.power[r0:r1, lo:hi])).to(torch.float32)
+    x = torch.from_numpy(scan.power[r0:r1, lo:hi].astype(np.float32))  # one pass, writable
     prof = denoise_profiles_tensor(x, settings.denoise)
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
     oriented_as_rows = shift
