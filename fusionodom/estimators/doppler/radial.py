@@ -233,7 +233,7 @@ def _bearing_offsets(
     s = np.round(shift[pair]).astype(np.int64)[k]
     r = f - j * n
     t = r + s  # b's bin
-    w = pf[f] * pf[np.clip(f + n + s, 0, pf.size - 1)]  # b(t) where 0 <= t < n
+    w = np.take(pf, f) * np.take(pf, f + n + s, mode="clip")  # b(t) where 0 <= t < n
     sel = np.flatnonzero((t >= 0) & (t < n) & (w != 0))  # about a fifth of a's bins
     k, w, j, r, t = k[sel], w[sel].astype(np.float64), j[sel], r[sel], t[sel]
     # D of a at r and of b at r + s from the scan's rows two away (flat indices).
