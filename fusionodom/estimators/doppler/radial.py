@@ -201,7 +201,8 @@ def _bearing_offsets(
     denoised profiles are mostly exact zeros (about 10 % of bins are not, on simulated
     logs and the real Boreas scan): the sums run over the nonzero bins of ``a``, with
     ``b`` and the powers gathered there, not over all (pairs × bins). The cost grows
-    with that fraction (denoising that keeps most bins makes it several times dearer).
+    with that fraction: with ``denoise.z_q=0`` (most bins kept) the radial stage is
+    slower than with the dense sums this replaced (37 vs 29 ms CPU per 400 × 2000 scan).
     """
     a_n = scan.num_azimuths
     az = np.unwrap(scan.azimuths.astype(np.float64))
