@@ -10,7 +10,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.special
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.errors import ConfigError
@@ -29,6 +28,8 @@ def softmax(x: ArrayLike, temperature: float = 1.0, axis: int = -1) -> NDArray[n
     """Numerically stable ``softmax(x / temperature)`` along ``axis`` (scipy's, on float64)."""
     if not temperature > 0:
         raise ConfigError(f"softmax temperature must be positive, got {temperature}")
+    import scipy.special  # here, not at the top: ~0.3 s that reading a log never needs
+
     return scipy.special.softmax(np.asarray(x, dtype=np.float64) / temperature, axis=axis)
 
 

@@ -6,20 +6,27 @@ relative to the target along the beam, positive when closing). Neighbouring rows
 therefore disagree by ``±2·β·u`` with a sign that alternates from row to row. This
 module measures those shifts by normalised cross-correlation along range and uses
 them to detect whether, and with which parity, a scan is modulated.
+
+The shift and denoising code is written once for both array libraries: torch tensors in
+(the Doppler estimator's hot path) give torch out, NumPy arrays in give NumPy out without
+importing torch, so :func:`detect_chirp` (``fusionodom info``, a run's pre-flight parity
+check) costs no torch import (issue 14).
 """
 
 from __future__ import annotations
 
+import sys
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
-import torch
-import torch.nn.functional as nnf
 from numpy.typing import ArrayLike, NDArray
-from scipy.fft import next_fast_len
 
 from fusionodom.core import RadarScan
 from fusionodom.errors import ConfigError
+
+if TYPE_CHECKING:
+    import torch
 
 __all__ = [
     "CHIRP_DETECTION_DENOISE",
@@ -64,7 +71,35 @@ class DenoiseSettings:
 CHIRP_DETECTION_DENOISE = DenoiseSettings(z_q=2.5, soft=False)
 
 
-def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
+def _next_fast_len(n: int) -> int:
+    """The smallest 5-smooth integer ``>= n`` (``scipy.fft.next_fast_len(n, real=True)``).
+
+    Here rather than from scipy: importing ``scipy.fft`` costs ~0.3 s of start-up.
+    """
+    best = 2 * max(int(n), 1)
+    p5 = 1
+    while p5 < 2 * n:
+        p35 = p5
+        while p35 < 2 * n:
+            m = p35
+            while m < n:
+                m *= 2
+            best = min(best, m)
+            p35 *= 3
+        p5 *= 5
+    return best
+
+
+def _xp(x: Any) -> Any:
+    """The array library of ``x``: ``numpy`` for arrays, ``torch`` for tensors."""
+    if isinstance(x, np.ndarray):
+        return np
+    import torch
+
+    return torch
+
+
+def _floor(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> Any:
     """Each row smoothed by a Gaussian of σ = ``sigma_bins``: the slowly varying floor.
 
     A convolution, so shift-invariant: two rows that show the same targets ``s`` bins
@@ -75,36 +110,54 @@ def _floor(x: torch.Tensor, sigma_bins: float) -> torch.Tensor:
     The Gaussian is applied by FFT, exactly (its transfer function), on rows padded by
     4σ with their end values so the circular wrap-around meets no edge.
     """
+    xp = _xp(x)
     a, n = x.shape
     sig = max(float(sigma_bins), 1e-3)
     pad = max(1, int(np.ceil(4.0 * sig)))
-    xp = nnf.pad(x[:, None], (pad, pad), mode="replicate")[:, 0]
-    m = next_fast_len(n + 2 * pad, real=True)
-    freq = torch.fft.rfftfreq(m, dtype=x.dtype)
-    transfer = torch.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
-    out = torch.fft.irfft(torch.fft.rfft(xp, m, dim=-1) * transfer, m, dim=-1)
+    m = _next_fast_len(n + 2 * pad)
+    if xp is np:  # float64: NumPy's float32 FFT is no faster, here ~2× slower
+        padded = np.pad(x.astype(np.float64), ((0, 0), (pad, pad)), mode="edge")
+        freq = np.fft.rfftfreq(m)
+    else:
+        import torch.nn.functional as nnf
+
+        padded = nnf.pad(x[:, None], (pad, pad), mode="replicate")[:, 0]
+        freq = xp.fft.rfftfreq(m, dtype=x.dtype)
+    transfer = xp.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
+    out = xp.fft.irfft(xp.fft.rfft(padded, m, -1) * transfer, m, -1)
     return out[:, pad : pad + n]
+
+
+def _denoise_rows(x: Any, cfg: DenoiseSettings) -> Any:
+    """Cen-2018-style denoising of ``(A, B)`` rows in ``x``'s array library.
+
+    Tensors stay in their dtype (float32 on the hot path); NumPy rows are processed,
+    and returned, as float64.
+    """
+    xp = _xp(x)
+    hp = x - _floor(x, cfg.sigma_bins)
+    # Noise σ from the values below the floor: targets only add power, so the lower half
+    # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
+    sigma = xp.sqrt(2.0 * xp.square(hp.clip(max=0.0)).mean(-1)[:, None])
+    thr = cfg.z_q * sigma.clip(min=1e-6)
+    if cfg.soft:
+        out = hp - thr
+        return xp.clip(out, 0.0, None, out=out)
+    hp[hp <= thr] = 0.0
+    return hp
 
 
 def denoise_profiles_tensor(
     x: torch.Tensor, settings: DenoiseSettings | None = None
 ) -> torch.Tensor:
     """Cen-2018-style denoising of ``(A, B)`` float rows (torch; see :func:`denoise_profiles`)."""
-    cfg = settings or DenoiseSettings()
-    hp = x - _floor(x, cfg.sigma_bins)
-    # Noise σ from the values below the floor: targets only add power, so the lower half
-    # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
-    sigma = hp.clamp(max=0.0).square().mean(-1, keepdim=True).mul(2.0).sqrt()
-    thr = cfg.z_q * sigma.clamp_min(1e-6)
-    if cfg.soft:
-        return (hp - thr).clamp_min_(0.0)
-    return hp.masked_fill_(hp <= thr, 0.0)
+    return _denoise_rows(x, settings or DenoiseSettings())
 
 
 def denoise_profiles(
     power: NDArray[np.floating], settings: DenoiseSettings | None = None
 ) -> NDArray[np.float32]:
-    """Cen-2018-style denoising of polar rows.
+    """Cen-2018-style denoising of polar rows (NumPy; torch is not imported).
 
     Removes each row's slowly varying floor (a Gaussian-smoothed copy, ``sigma_bins``),
     then keeps only what stands more than ``z_q`` noise standard deviations above it
@@ -115,11 +168,11 @@ def denoise_profiles(
     stays continuous, which matters for speckled returns whose peaks straddle the
     threshold.
     """
-    x = torch.from_numpy(np.ascontiguousarray(power, dtype=np.float32))
+    x = np.asarray(power, dtype=np.float64)
     squeeze = x.ndim == 1
-    out = denoise_profiles_tensor(x[None] if squeeze else x.reshape(-1, x.shape[-1]), settings)
-    out = out[0] if squeeze else out.reshape(x.shape)
-    return out.numpy()
+    rows = x[None] if squeeze else x.reshape(-1, x.shape[-1])
+    out = _denoise_rows(rows, settings or DenoiseSettings()).astype(np.float32)
+    return out[0] if squeeze else out.reshape(x.shape)
 
 
 def row_pair_shifts(
@@ -132,60 +185,64 @@ def row_pair_shifts(
 
     Each row is Fourier transformed once (one batched ``rfft``), however many pairs it
     belongs to, so matching every neighbouring pair of a scan costs one forward
-    transform per row and one inverse per pair. Semantics as :func:`pair_shifts`.
+    transform per row and one inverse per pair. A torch tensor is processed by torch
+    (on its device, in its dtype); anything else as a float64 NumPy array, without
+    importing torch. Semantics as :func:`pair_shifts`.
     """
-    x = (
-        profiles
-        if isinstance(profiles, torch.Tensor)
-        else torch.from_numpy(np.ascontiguousarray(profiles, dtype=np.float32))
-    )
+    is_tensor = "torch" in sys.modules and isinstance(profiles, sys.modules["torch"].Tensor)
+    x = profiles if is_tensor else np.asarray(profiles, dtype=np.float64)
+    xp = _xp(x)
     fi = np.asarray(first, dtype=np.int64)
     se = np.asarray(second, dtype=np.int64)
     lag = int(max_lag)
-    nfft = next_fast_len(x.shape[-1] + lag + 1, real=True)
-    spec = torch.fft.rfft(x, nfft, dim=-1)
-    rms = torch.linalg.vector_norm(x, dim=-1)  # √energy of each row, one fused pass
+    nfft = _next_fast_len(x.shape[-1] + lag + 1)
+    spec = xp.fft.rfft(x, nfft, -1)
+    # √energy of each row, one fused pass
+    rms = np.linalg.norm(x, axis=-1) if xp is np else xp.linalg.vector_norm(x, dim=-1)
     if fi.size and np.all(se == fi + 1) and np.all(np.diff(fi) == 1):
         # Consecutive rows (the usual case): slices instead of gathers.
         s0, s1 = int(fi[0]), int(fi[-1]) + 1
-        prod = torch.conj(spec[s0:s1]) * spec[s0 + 1 : s1 + 1]
+        prod = xp.conj(spec[s0:s1]) * spec[s0 + 1 : s1 + 1]
         na, nb = rms[s0:s1], rms[s0 + 1 : s1 + 1]
     else:
-        i, j = torch.from_numpy(fi), torch.from_numpy(se)
-        prod = torch.conj(spec[i]) * spec[j]
+        i, j = (fi, se) if xp is np else (xp.from_numpy(fi), xp.from_numpy(se))
+        prod = xp.conj(spec[i]) * spec[j]
         na, nb = rms[i], rms[j]
     # corr[k] = Σ_r a[r] · b[r + k]: its peak is at the shift of b relative to a.
-    corr = torch.fft.irfft(prod, nfft, dim=-1)
-    window = torch.cat([corr[:, nfft - lag :], corr[:, : lag + 1]], dim=1)
-    lags = torch.arange(-lag, lag + 1)
+    corr = xp.fft.irfft(prod, nfft, -1)
+    window = xp.concatenate([corr[:, nfft - lag :], corr[:, : lag + 1]], 1)
+    lags = xp.arange(-lag, lag + 1)
     norm = na * nb
-    window = window / norm.clamp_min(1e-12)[:, None]
+    window = window / norm.clip(min=1e-12)[:, None]
     w = window.shape[-1]
     k = window.argmax(-1)
-    rows = torch.arange(window.shape[0])
+    rows = xp.arange(window.shape[0])
     peak = window[rows, k]
-    ym = window[rows, (k - 1).clamp(0, w - 1)]
-    yp = window[rows, (k + 1).clamp(0, w - 1)]
+    ym = window[rows, (k - 1).clip(0, w - 1)]
+    yp = window[rows, (k + 1).clip(0, w - 1)]
     denom = ym - 2 * peak + yp
     ok = (denom < 0) & (k > 0) & (k < w - 1)
-    delta = torch.where(ok, 0.5 * (ym - yp) / torch.where(ok, denom, -1.0), 0.0).clamp(-0.5, 0.5)
-    shift = lags[k].to(window.dtype) + delta
+    delta = xp.where(ok, 0.5 * (ym - yp) / xp.where(ok, denom, -1.0), 0.0).clip(-0.5, 0.5)
+    shift = lags[k] + delta  # in the window's float dtype
     # Ambiguity: the best *other local maximum* more than 2 bins from the peak. The
-    # shoulder of a broad main lobe (extended targets) is not a rival alignment.
-    far = (lags[None, :] - lags[k][:, None]).abs() > 2
+    # shoulder of a broad main lobe (extended targets) is not a rival alignment. The
+    # window's two ends are never local maxima.
     inner = window[:, 1:-1]
-    is_max = torch.zeros_like(window, dtype=torch.bool)
-    is_max[:, 1:-1] = (inner > window[:, :-2]) & (inner >= window[:, 2:])
-    second_peak = torch.where(far & is_max, window, -torch.inf).amax(-1)
-    second_peak = torch.where(torch.isfinite(second_peak), second_peak, 0.0)
+    far = abs(lags[None, 1:-1] - lags[k][:, None]) > 2
+    is_max = (inner > window[:, :-2]) & (inner >= window[:, 2:])
+    second_peak = xp.amax(xp.where(far & is_max, inner, -np.inf), -1)
+    second_peak = xp.where(xp.isfinite(second_peak), second_peak, 0.0)
     dead = norm <= 1e-12
-    shift = torch.where(dead, 0.0, shift)
-    peak = torch.where(dead, 0.0, peak)
-    return (
-        shift.double().numpy(),
-        peak.double().numpy(),
-        second_peak.double().numpy(),
-    )
+    shift = xp.where(dead, 0.0, shift)
+    peak = xp.where(dead, 0.0, peak)
+    return tuple(_float64(v) for v in (shift, peak, second_peak))  # type: ignore[return-value]
+
+
+def _float64(v: Any) -> NDArray[np.float64]:
+    """A NumPy float64 copy of an array or (CPU or device) tensor."""
+    if isinstance(v, np.ndarray):
+        return v.astype(np.float64)
+    return v.double().cpu().numpy()
 
 
 def pair_shifts(
@@ -207,7 +264,7 @@ def pair_shifts(
     a = np.asarray(a, dtype=np.float32)
     b = np.asarray(b, dtype=np.float32)
     n = a.shape[0]
-    both = torch.from_numpy(np.concatenate([a, b], axis=0))
+    both = np.concatenate([a, b], axis=0)
     return row_pair_shifts(both, np.arange(n), np.arange(n, 2 * n), max_lag)
 
 
@@ -226,12 +283,13 @@ def neighbour_shifts(
     lo = max(0, int((min_range_m - scan.range_offset_m) / scan.bin_size_m))
     hi = min(scan.num_bins, int((max_range_m - scan.range_offset_m) / scan.bin_size_m))
     prof = (
-        denoise_profiles(scan.power_float[:, lo:hi], CHIRP_DETECTION_DENOISE)
+        _denoise_rows(scan.power_float[:, lo:hi], CHIRP_DETECTION_DENOISE)
         if hi > lo + 8
-        else np.zeros((scan.num_azimuths, 8), np.float32)
+        else np.zeros((scan.num_azimuths, 8))
     )
     max_lag = max(1, int(np.ceil(max_shift_m / scan.bin_size_m)))
-    shift, peak, _ = pair_shifts(prof[:-1], prof[1:], max_lag)
+    rows = np.arange(prof.shape[0] - 1)
+    shift, peak, _ = row_pair_shifts(prof, rows, rows + 1, max_lag)
     return shift * scan.bin_size_m, peak
 
 
