@@ -46,6 +46,28 @@ def test_cli_help_loads_no_heavy_dependency():
     assert _loaded_after(code) == []
 
 
+@pytest.mark.parametrize("which", ["sim", "boreas"])
+def test_cli_info_loads_neither_torch_nor_scipy(which, sim_log, boreas_log_dir):
+    # Both logs declare a parity, so info runs the zig-zag check (NumPy, not torch): the
+    # simulated one must show the simulated even_up; the Boreas scan's byte 10 says odd_up.
+    log, key, want = (
+        (sim_log, "detected", "even_up")
+        if which == "sim"
+        else (boreas_log_dir, "declared", "odd_up")
+    )
+    code = (
+        "import contextlib, io, json, sys\n"
+        "from fusionodom.cli.main import main\n"
+        "out = io.StringIO()\n"
+        "with contextlib.redirect_stdout(out):\n"
+        f"    assert main(['info', {str(log)!r}, '--json']) == 0\n"
+        "check = json.loads(out.getvalue())['chirp_check']\n"
+        f"assert check[{key!r}] == {want!r}, check\n"
+        "assert 'scipy' not in sys.modules and 'torch' not in sys.modules\n"
+    )
+    assert _loaded_after(code) == ["cv2"]  # the PNG decoder, and nothing else heavy
+
+
 def test_creating_a_component_loads_only_what_it_needs():
     loaded = _loaded_after("import fusionodom; fusionodom.create_fuser('kalman')")
     assert "filterpy" in loaded

@@ -11,6 +11,7 @@ from fusionodom.radar.zigzag import (
     DenoiseSettings,
     _floor,
     denoise_profiles,
+    denoise_profiles_tensor,
     pair_shifts,
     row_pair_shifts,
 )
@@ -111,3 +112,30 @@ def test_soft_threshold_subtracts_the_threshold():
     for r in range(4):
         t = thr[rows == r]
         assert np.ptp(t) < 1e-5 and t[0] > 0
+
+
+@pytest.mark.parametrize("soft", [True, False])
+def test_numpy_and_torch_paths_agree(soft):
+    # NumPy input is processed by NumPy (float64, no torch import: `fusionodom info`),
+    # tensors by torch (float32, the Doppler hot path): same denoising and the same known
+    # shifts, to float32 noise.
+    rng = np.random.default_rng(5)
+    n, shifts = 900, np.array([-6.6, -0.3, 0.0, 1.7, 9.25])
+    centres = np.array([120.0, 300.0, 470.0, 700.0])
+    rows = [pulses(n, centres, width=2.0)]
+    for s in shifts:
+        rows.append(pulses(n, centres + s, width=2.0))
+    x = (np.stack(rows) * 0.8 + 0.3 + 0.02 * rng.standard_normal((len(rows), n))).astype(np.float32)
+    cfg = DenoiseSettings(z_q=2.5, soft=soft)
+    ref = denoise_profiles_tensor(torch.from_numpy(x), cfg)
+    got = denoise_profiles(x, cfg)
+    np.testing.assert_allclose(got, ref.numpy(), atol=1e-5)
+    first = np.zeros(len(shifts), np.int64)
+    second = np.arange(1, len(shifts) + 1)
+    s_torch, peak_torch, _ = row_pair_shifts(ref, first, second, max_lag=15)
+    s_np, peak_np, _ = row_pair_shifts(got, first, second, max_lag=15)
+    # The hard threshold clips the pulses' flanks: coarser sub-bin accuracy, either way.
+    np.testing.assert_allclose(s_np, shifts, atol=0.03 if soft else 0.1)
+    np.testing.assert_allclose(s_np, s_torch, atol=1e-3)
+    np.testing.assert_allclose(peak_np, peak_torch, atol=1e-5)
+    assert np.all(peak_np > 0.9)
