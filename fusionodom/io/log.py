@@ -137,6 +137,9 @@ class RadarLog:
         skip_bad_gt: bool = False,
     ) -> None:
         self.path = Path(path)
+        #: The decoded rows of the first SHAPE_VOTERS scans, kept once read: opening a log
+        #: (shape vote, parity check, first scan) reads them up to three times.
+        self._first_rows: dict[int, PolarRows] = {}
         if not self.path.exists():
             raise LogFormatError(f"{self.path}: does not exist; give the path of a radar log")
         if not self.path.is_dir():
@@ -276,10 +279,16 @@ class RadarLog:
 
     # ------------------------------------------------------------------ reading
     def _read_rows(self, i: int) -> PolarRows:
+        rows = self._first_rows.get(i)
+        if rows is not None:
+            return rows
         path = self.scan_path(i)
         if not path.is_file():
             raise LogFormatError(f"{path}: listed in {TIMESTAMPS_FILE} but missing")
-        return read_polar_png(path)
+        rows = read_polar_png(path)
+        if i < SHAPE_VOTERS:
+            self._first_rows[i] = rows
+        return rows
 
     def _preset_hint(self) -> str | None:
         """A guess of the dataset from the log's layout, for the "defaults used" warning."""
