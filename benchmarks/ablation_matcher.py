@@ -9,6 +9,10 @@ previous scan's are cached):
 
     .venv/bin/python benchmarks/ablation_matcher.py --routes campus mixed --duration 20
 
+``--decompose`` also prints, per variant, the per-frame error split into bias and spread
+per axis and its dependence on the speed (least-squares slope of the t_x error against
+the true forward speed, and the median error above and below 6 m/s).
+
 A variant with ``deskew.lookahead=1`` gets the next scan (``upcoming``) for every pair
 but the last, as log replay gives it. ``--streams N`` also times each variant as a
 stream of its own (N alternating rounds), the Doppler fit included.
@@ -73,6 +77,10 @@ VARIANTS: dict[str, dict] = {
         deskew=DeskewSettings(lookahead=0, refine_min_yaw_rate_deg_s=0.0)
     ),
     "default, preview without refine": dict(deskew=DeskewSettings(refine=False)),
+    # 24–26: the grid at the same 256 px (same cost): a shorter range, finer pixels.
+    "default, 48 m range (256 px at 0.375 m/px)": dict(max_range_m=48.0),
+    "default, 40 m range (256 px at 0.3125 m/px)": dict(max_range_m=40.0),
+    "default, 384 px at 0.333 m/px": dict(cart_pixels=384),
 }
 
 
@@ -89,9 +97,12 @@ def load(route: str, duration: float, seed: int, cache: Path, artefacts: bool) -
     return items
 
 
-def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, float, float, int]]:
+def evaluate(
+    items: list, names: list[str], errors: dict[str, list] | None = None
+) -> dict[str, tuple[float, float, float, float, int]]:
     """Per variant: (median |Δt| m, yaw RMS °, median |Δyaw| °, median wall and CPU s
-    per scan, pairs)."""
+    per scan, pairs). ``errors``, when given, receives per variant the rows
+    ``(e_x, e_y, true forward speed)`` of every valid pair (m, m, m/s)."""
     ests = {n: CorrelativeEstimator(**VARIANTS[n]) for n in names}
     # The de-skew's Doppler velocity fit is made once per scan and shared with the
     # `doppler` estimator (which the default run has): fit it here, untimed, so that every
@@ -130,6 +141,10 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
             cpu[n].append(time.process_time() - c0)
             if e.valid:
                 et[n].append(np.hypot(*(e.mean[:2] - rel[:2])))
+                if errors is not None:
+                    errors.setdefault(n, []).append(
+                        (*(e.mean[:2] - rel[:2]), float(items[k].truth.velocity[0]))
+                    )
                 ey[n].append(np.rad2deg(np.angle(np.exp(1j * (e.mean[2] - rel[2])))))
     out = {}
     for n in names:
@@ -143,6 +158,21 @@ def evaluate(items: list, names: list[str]) -> dict[str, tuple[float, float, flo
             len(et[n]),
         )
     return out
+
+
+def decompose(rows: list) -> str:
+    """Bias and spread per axis, and the speed dependence, of ``(e_x, e_y, v)`` rows."""
+    a = np.asarray(rows, dtype=np.float64)
+    ex, ey, v = a[:, 0] * 1e3, a[:, 1] * 1e3, a[:, 2]
+    slope = np.polyfit(v, ex, 1)[0] if np.ptp(v) > 0 else float("nan")
+    fast = v >= 6.0
+    e = np.hypot(ex, ey)
+    med = lambda m: f"{np.median(e[m]):.1f} ({m.sum()})" if m.any() else "–"  # noqa: E731
+    return (
+        f"e_x mean {ex.mean():+.1f} sd {ex.std():.1f} | e_y mean {ey.mean():+.1f} "
+        f"sd {ey.std():.1f} mm | e_x slope {slope:+.2f} mm per m/s | median |e| "
+        f"v ≥ 6 m/s {med(fast)}, below {med(~fast)} mm (pairs)"
+    )
 
 
 def time_streams(items: list, names: list[str], rounds: int) -> dict[str, float]:
@@ -190,6 +220,11 @@ def main() -> None:
         help="also time each variant as a stream of its own, alternating, this many rounds "
         "(default 0: off)",
     )
+    ap.add_argument(
+        "--decompose",
+        action="store_true",
+        help="also print each variant's error bias, spread and speed dependence",
+    )
     ap.add_argument("--no-artefacts", action="store_true", help="simulate without scan artefacts")
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/fusionodom_ablation"))
@@ -205,11 +240,16 @@ def main() -> None:
     print("|---|---|---|---|---|---|---|")
     for route in args.routes:
         items = load(route, args.duration, args.seed, args.cache, not args.no_artefacts)
-        res = evaluate(items, names)
+        errors: dict[str, list] = {}
+        res = evaluate(items, names, errors)
         for n in names:
             med, yaw, ymed, sec, cpu, k = res[n]
             row = f"{med:.4f} | {yaw:.3f} | {ymed:.3f} | {1e3 * sec:.0f} | {1e3 * cpu:.0f}"
             print(f"| {route} ({k} pairs) | {n} | {row} |")
+        if args.decompose:
+            for n in names:
+                if errors.get(n):
+                    print(f"| {route}, decomposed | {n} | {decompose(errors[n])} |")
         if args.streams:
             for n, ms in time_streams(items, names, args.streams).items():
                 print(f"| {route}, separate streams | {n} | CPU {ms:.0f} ms per scan |")
