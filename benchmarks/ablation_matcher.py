@@ -81,6 +81,16 @@ VARIANTS: dict[str, dict] = {
     "default, 48 m range (256 px at 0.375 m/px)": dict(max_range_m=48.0),
     "default, 40 m range (256 px at 0.3125 m/px)": dict(max_range_m=40.0),
     "default, 384 px at 0.333 m/px": dict(cart_pixels=384),
+    # 27–29: the per-range background quantile over azimuth (0.5: the median).
+    "default, background median (quantile 0.5)": dict(
+        conditioning=ConditioningSettings(background_quantile=0.5)
+    ),
+    "default, background quantile 0.75": dict(
+        conditioning=ConditioningSettings(background_quantile=0.75)
+    ),
+    "default, background quantile 0.9": dict(
+        conditioning=ConditioningSettings(background_quantile=0.9)
+    ),
 }
 
 

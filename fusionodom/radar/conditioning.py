@@ -12,8 +12,10 @@ at zero shift in every pair of scans, pulling a correlative matcher's estimate s
   with motion compensation on, the simulated routes matched better without one).
 
 :func:`condition_polar` removes them in that order: it blanks ``r < min_range_m``,
-subtracts the per-range median over azimuth (what is the same in every direction),
-clamps at 0, and suppresses speckle with a detector: the Cen-2018-style filter of
+subtracts a per-range quantile over azimuth (the median: what is the same in every
+direction, the default; a higher quantile also removes the diffuse clutter and the
+sensor-bound occlusion shadows in it), clamps at 0, and suppresses speckle with a
+detector: the Cen-2018-style filter of
 :func:`fusionodom.radar.zigzag.denoise_profiles` (a per-row floor and a noise threshold
 at ``z_q`` σ) or cell-averaging CFAR. Every step is an option of
 :class:`ConditioningSettings`; the defaults are measured (``docs/estimators.md``).
@@ -51,7 +53,16 @@ class ConditioningSettings:
         enabled: apply any conditioning at all (``False``: the raw scan).
         min_range_m: bins closer than this are zeroed (m); 2.5 m is the blanking
             range of the pyboreas loader for the Navtech sensors; 0 keeps them.
-        background: subtract the per-range median over azimuth and clamp at 0.
+        background: subtract a per-range quantile over azimuth and clamp at 0.
+        background_quantile: which quantile over azimuth (0.5: the median, the floor
+            only). Above the median it also removes the diffuse clutter: what stays is
+            the returns that stand out in their range. The clutter carries the
+            occlusion shadows of the objects in front of it, which are fixed to the
+            sensor's position, not to the world, and sweep faster than the scene as
+            the vehicle moves (a shadow cast by an object at distance d is displaced
+            by t·(R/d − 1) at range R), pulling the translation long in proportion to
+            the speed. Default 0.5; 0.9 removed that bias on the simulated routes
+            but lost yaw in turns on one of four (``docs/estimators.md``).
         speckle: ``"cen"`` (Cen 2018 floor + threshold, soft), ``"cfar"``
             (cell-averaging CFAR along range) or ``"none"`` (default: on the simulated
             campus route with de-skew, ``"none"`` gave 0.012 m median error against
@@ -66,6 +77,7 @@ class ConditioningSettings:
     enabled: bool = True
     min_range_m: float = 2.5
     background: bool = True
+    background_quantile: float = 0.5
     speckle: str = "none"
     cen_sigma_bins: float = 15.0
     cen_z_q: float = 2.5
@@ -77,6 +89,9 @@ class ConditioningSettings:
         if not (np.isfinite(self.min_range_m) and self.min_range_m >= 0):
             raise ConfigError(f"conditioning min_range_m must be >= 0 m, got {self.min_range_m}")
         check_choice("conditioning speckle", self.speckle, SPECKLE_FILTERS)
+        q = self.background_quantile
+        if not (isinstance(q, (int, float)) and not isinstance(q, bool) and 0 <= q < 1):
+            raise ConfigError(f"conditioning background_quantile must be in [0, 1), got {q!r}")
         if not (self.cen_sigma_bins > 0 and self.cen_z_q >= 0):
             raise ConfigError("conditioning cen_sigma_bins must be > 0 and cen_z_q >= 0")
         if not (
@@ -173,8 +188,13 @@ def condition_polar(
     x[:, near] = 0.0
     if settings.background:
         # The median over azimuth is what every direction shares: noise floor, rings,
-        # leakage tails. Every other row (both modulations) estimates it as well.
-        x -= np.median(x[::2], axis=0, keepdims=True)
+        # leakage tails; a higher quantile also removes the diffuse clutter (and with
+        # it the sensor-bound occlusion shadows in it). Every other row (both
+        # modulations) estimates it as well.
+        rows = x[::2]
+        q = float(settings.background_quantile)
+        floor = np.median(rows, axis=0) if q == 0.5 else np.quantile(rows, q, axis=0)
+        x -= floor[None, :].astype(np.float32)
         np.maximum(x, 0.0, out=x)
     b = float(bins_per_sample)
     if settings.speckle == "cen":

@@ -209,6 +209,9 @@ def adopt_mask_geometry(
         if key == "deskew":
             # Checkpoints before the lookahead option were trained on the causal twist.
             recorded.setdefault("lookahead", 0)
+        else:
+            # Checkpoints before the background quantile option: the per-range median.
+            recorded.setdefault("background_quantile", 0.5)
         stored = cls(**recorded)
         wanted[key] = stored
         if key in given:

@@ -1,0 +1,108 @@
+"""Input conditioning of polar scans: the per-range background quantile (closed forms)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from fusionodom.errors import ConfigError
+from fusionodom.radar.conditioning import ConditioningSettings, condition_polar
+
+
+def _ramp(a: int = 400, b: int = 6) -> tuple[np.ndarray, np.ndarray]:
+    """Rows whose value is the row index (every range the same), and the ranges."""
+    polar = np.repeat(np.arange(a, dtype=np.float32)[:, None], b, axis=1)
+    return polar, 3.0 + np.arange(b, dtype=np.float64)
+
+
+@pytest.mark.parametrize("q", [0.5, 0.75, 0.9])
+def test_background_quantile_subtracts_the_quantile_of_the_even_rows(q: float) -> None:
+    polar, ranges = _ramp()
+    out = condition_polar(polar, ranges, ConditioningSettings(background_quantile=q))
+    # Even rows hold 0, 2, …, 398: their q-quantile (linear interpolation) is 2·199·q.
+    floor = 2.0 * 199.0 * q
+    want = np.maximum(np.arange(400.0) - floor, 0.0)
+    np.testing.assert_allclose(out[:, 0], want, atol=1e-3)
+    np.testing.assert_allclose(out, out[:, :1].repeat(out.shape[1], 1))
+
+
+def test_a_high_quantile_removes_diffuse_clutter_and_keeps_what_stands_out() -> None:
+    rng = np.random.default_rng(3)
+    a, b = 400, 50
+    clutter = rng.uniform(10.0, 20.0, size=(a, b)).astype(np.float32)  # every azimuth
+    polar = clutter.copy()
+    polar[37, 20] += 100.0  # one target, far above its range's clutter
+    ranges = 3.0 + np.arange(b, dtype=np.float64)
+    median = condition_polar(polar, ranges, ConditioningSettings(background_quantile=0.5))
+    high = condition_polar(polar, ranges, ConditioningSettings(background_quantile=0.9))
+    # The median leaves the upper half of the clutter (about half the cells); the 90th
+    # percentile about a tenth of them, and the target keeps its excess over that.
+    assert 0.4 < np.mean(median > 0) < 0.6
+    assert np.mean(high > 0) < 0.12
+    floor = np.quantile(polar[::2, 20], 0.9)
+    assert high[37, 20] == pytest.approx(polar[37, 20] - floor, rel=1e-6)
+
+
+@pytest.mark.parametrize("q", [-0.1, 1.0, 1.5, float("nan"), True])
+def test_background_quantile_out_of_range_is_refused(q: float) -> None:
+    with pytest.raises(ConfigError, match="background_quantile"):
+        ConditioningSettings(background_quantile=q)
+
+
+def _shadowed_scene(pose, occluded: bool):
+    """Diffuse clutter (weak points on a jittered grid, 4–33 m) with eight strong discs
+    (poles, trees) in it; with ``occluded`` the clutter behind a disc, as seen from
+    ``pose``, is missing: the disc's shadow, bound to the sensor's position."""
+    from synthetic_radar import Scene
+
+    rng = np.random.default_rng(0)
+    g = np.arange(-33.0, 33.0, 0.6)
+    gx, gy = np.meshgrid(g, g)
+    pts = np.c_[gx.ravel(), gy.ravel()] + rng.uniform(-0.3, 0.3, (gx.size, 2))
+    r = np.hypot(*pts.T)
+    pts = pts[(r > 4) & (r < 33)]
+    amps = rng.uniform(0.05, 0.3, len(pts))
+    discs = np.array([[6, 5], [-4, -6], [12, -5], [-10, 5], [18, 6], [2, -8], [-16, -5], [9, 9]])
+    keep = np.ones(len(pts), bool)
+    if occluded:
+        d = pts - np.asarray(pose[:2])
+        dist = np.hypot(*d.T)
+        u = d / dist[:, None]
+        for c in discs - np.asarray(pose[:2]):
+            along = u @ c
+            across = np.abs(u[:, 0] * c[1] - u[:, 1] * c[0])
+            keep &= ~((along > 0) & (along < dist) & (across < 2.5))
+    return Scene(np.r_[pts[keep], discs], np.r_[amps[keep], np.ones(len(discs))])
+
+
+@pytest.mark.parametrize("occluded", [True, False])
+def test_high_background_quantile_removes_the_shadow_bias_of_a_known_motion(
+    occluded: bool,
+) -> None:
+    """2 m forward (8 m/s at 4 Hz): the clutter's occlusion shadows sweep with the
+    sensor, faster than the scene (parallax ``t·(R/d − 1)``), and pull the median-
+    conditioned translation long; the 90th-percentile background removes the clutter
+    and them. Without occlusion neither is biased."""
+    from synthetic_radar import render_scan
+
+    from fusionodom.estimators.correlative import CorrelativeEstimator
+    from fusionodom.radar.deskew import DeskewSettings
+
+    p0, p1 = (0.0, 0.0, 0.0), (2.0, 0.0, 0.0)
+    kw = dict(bins=360, bin_size=0.1, counts_per_db=2.0, noise=0.01)
+    s0 = render_scan(_shadowed_scene(p0, occluded), p0, seed=1, **kw)
+    s1 = render_scan(_shadowed_scene(p1, occluded), p1, seed=2, t0=1_600_000_000_250_000, **kw)
+    err = {}
+    for q in (0.5, 0.9):
+        est = CorrelativeEstimator(
+            cart_pixels=128,
+            max_range_m=32.0,
+            deskew=DeskewSettings(enabled=False, doppler_shift=False, lookahead=0),
+            conditioning=ConditioningSettings(background_quantile=q),
+        )
+        err[q] = est.estimate(s0, s1).mean[0] - p1[0]
+    if occluded:
+        assert err[0.5] > 0.006  # measured +9.2 mm: long, as on the simulated routes
+        assert abs(err[0.9]) < 0.004  # measured −2.8 mm
+    else:
+        assert abs(err[0.5]) < 0.002 and abs(err[0.9]) < 0.002  # measured −0.7, −1.0 mm
