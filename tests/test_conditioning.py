@@ -106,3 +106,23 @@ def test_high_background_quantile_removes_the_shadow_bias_of_a_known_motion(
         assert abs(err[0.9]) < 0.004  # measured −2.8 mm
     else:
         assert abs(err[0.5]) < 0.002 and abs(err[0.9]) < 0.002  # measured −0.7, −1.0 mm
+
+
+def test_cen_speckle_filter_is_the_zigzag_denoising_with_the_conditioning_settings() -> None:
+    # speckle="cen" once raised a TypeError (a keyword call to a settings-object API):
+    # it must be exactly the Cen filter of radar/zigzag.py with σ and z_q from the
+    # conditioning settings, and keep a strong return while zeroing most of the noise.
+    from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles
+
+    rng = np.random.default_rng(5)
+    polar = rng.exponential(10.0, (40, 300)).astype(np.float32)
+    polar[:, 150] += 400.0
+    ranges = 3.0 + 0.05 * np.arange(300)
+    cfg = ConditioningSettings(
+        background=False, min_range_m=0.0, speckle="cen", cen_sigma_bins=15.0, cen_z_q=2.5
+    )
+    out = condition_polar(polar, ranges, cfg)
+    want = denoise_profiles(polar, DenoiseSettings(sigma_bins=15.0, z_q=2.5, soft=True))
+    np.testing.assert_allclose(out, want, rtol=1e-6, atol=1e-4)
+    assert np.all(out[:, 150] > 300.0)
+    assert np.mean(out[:, :100] == 0.0) > 0.9

@@ -32,7 +32,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
 from fusionodom.errors import ConfigError, check_choice
-from fusionodom.radar.zigzag import denoise_profiles
+from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles
 
 __all__ = [
     "SPECKLE_FILTERS",
@@ -200,9 +200,10 @@ def condition_polar(
         np.maximum(x, 0.0, out=x)
     b = float(bins_per_sample)
     if settings.speckle == "cen":
-        x = denoise_profiles(
-            x, sigma_bins=max(settings.cen_sigma_bins / b, 1.0), z_q=settings.cen_z_q, soft=True
+        cen = DenoiseSettings(
+            sigma_bins=max(settings.cen_sigma_bins / b, 1.0), z_q=settings.cen_z_q, soft=True
         )
+        x = denoise_profiles(x, cen)
     elif settings.speckle == "cfar":
         win = max(1, int(round(settings.cfar_window_bins / b)))
         guard = int(round(settings.cfar_guard_bins / b))
