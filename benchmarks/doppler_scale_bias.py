@@ -7,15 +7,33 @@ above 1 m/s), in per cent, with its standard error.
 up/down pair, within 1 m/s of the truth ``u = v_x cos α + v_y sin α``): the same slope
 per correlation-peak band and per range band (energy-weighted range of the pair), and
 the least-squares regression ``u − u_true = u_true · (a + b·(peak − p̄) + c·(r − r̄)/100 m)``.
+``--residuals`` then splits each scan's v_x error exactly into the contributions of its
+measurements: with the fit's final weights W and design A (rows ``(cos α, sin α)``),
+``v̂ − v̄ = (AᵀWA)⁻¹AᵀW (u − ū)``, ``ū`` the true radial velocity at each measurement's
+own time and bearing (the body velocity of its rows, from the row poses) and ``v̄`` the
+same fit of ``ū`` (what a perfect measurement set would give: the truth at the fit's
+effective time). It prints the reference term ``v̄ − v_true`` (the truth is taken at
+mid-sweep, the fit's v_x at its own effective time) and the sum of the contributions,
+in % of v_x averaged over scans, per motion phase (steady straight, turning, speed
+changing), bearing sector, correlation-peak band and "2r ghost lag" (whether the pair's
+correlation has a local maximum near twice its shift, a double bounce's signature).
+
+``--seeds`` pools several seeds: one line per seed, then the pooled slope over all their
+scans and the χ² of the per-seed biases about their weighted mean (is the scatter
+between seeds what the standard errors promise?). ``--no-ghost-2r`` simulates without
+the ego double-bounce ghosts (``SensorConfig(ghost_2r_max_range_m=0.01)``), for the
+comparison in ``docs/estimators.md``.
 ``--point-targets`` measures the shift error of single point returns (Gaussian, 1–4 bins
 wide, on exponential noise) against the sub-bin fraction of the true shift.
 
     python benchmarks/doppler_scale_bias.py --routes tunnel campus mixed wall --duration 20
     python benchmarks/doppler_scale_bias.py --routes tunnel --residuals --point-targets
+    python benchmarks/doppler_scale_bias.py --routes wall --duration 60 --seeds 21 22 23 24
 """
 
 from __future__ import annotations
 
+import pickle
 import sys
 from dataclasses import replace
 from pathlib import Path
@@ -33,11 +51,38 @@ from fusionodom.estimators.doppler import (  # noqa: E402
     radial_velocities,
     scan_velocity,
 )
+from fusionodom.estimators.doppler.fit import fit_body_velocity  # noqa: E402
 from fusionodom.radar.zigzag import denoise_profiles_tensor, row_pair_shifts  # noqa: E402
+from fusionodom.sim import simulate_route  # noqa: E402
+from fusionodom.sim.sensor import SensorConfig  # noqa: E402
+
+
+def simulated_variant(route: str, duration: float, seed: int, cache: Path | None, ghost_2r: bool):
+    """The route's ``(scan, truth)`` items, without the 2r ghosts when ``ghost_2r`` is off."""
+    if ghost_2r:
+        return simulated(route, duration, seed, cache)
+    f = None if cache is None else cache / f"sim_{route}_{duration:g}_{seed}_noghost2r.pkl"
+    if f is not None and f.exists():
+        return pickle.loads(f.read_bytes())
+    sensor = SensorConfig(ghost_2r_max_range_m=0.01)
+    items = [
+        (it.scan, it.truth)
+        for it in simulate_route(route, duration_s=duration, seed=seed, sensor=sensor)
+    ]
+    if f is not None:
+        f.parent.mkdir(parents=True, exist_ok=True)
+        f.write_bytes(pickle.dumps(items))
+    return items
 
 
 def scale_bias(items: list, cfg: DopplerConfig) -> tuple[float, float, int]:
     """``(bias %, its standard error %, scans used)``."""
+    est, true = scan_pairs(items, cfg)
+    return _slope(est, true) + (len(true),)
+
+
+def scan_pairs(items: list, cfg: DopplerConfig) -> tuple[np.ndarray, np.ndarray]:
+    """``(fitted v_x, true v_x)`` of the scans with a valid fit and v_x > 1 m/s."""
     est, true = [], []
     for scan, truth in items:
         v = truth.velocity
@@ -45,7 +90,7 @@ def scale_bias(items: list, cfg: DopplerConfig) -> tuple[float, float, int]:
         if fit.valid and v[0] > 1.0:
             est.append(fit.v[0])
             true.append(v[0])
-    return _slope(np.asarray(est), np.asarray(true)) + (len(true),)
+    return np.asarray(est), np.asarray(true)
 
 
 def _slope(e: np.ndarray, t: np.ndarray) -> tuple[float, float]:
@@ -54,6 +99,21 @@ def _slope(e: np.ndarray, t: np.ndarray) -> tuple[float, float]:
     r = e - k * t
     se = float(np.sqrt(np.sum(r * r) / max(len(t) - 1, 1) / np.sum(t * t)))
     return 100.0 * (k - 1.0), 100.0 * se
+
+
+def _block_se(e: np.ndarray, t: np.ndarray, block: int = 10) -> float:
+    """Standard error (%) of the slope from a jackknife over blocks of consecutive scans.
+
+    Neighbouring scans see the same scatterers (their errors are correlated, lag-1
+    autocorrelation ≈ 0.2 on the wall), which the scan-by-scan standard error ignores.
+    """
+    n = t.size // block
+    if n < 3:
+        return float("nan")
+    et = np.add.reduceat((e * t)[: n * block], np.arange(0, n * block, block))
+    tt = np.add.reduceat((t * t)[: n * block], np.arange(0, n * block, block))
+    k = (et.sum() - et) / (tt.sum() - tt)  # slope with block i left out
+    return float(100.0 * np.sqrt((n - 1) / n * np.sum((k - k.mean()) ** 2)))
 
 
 def residuals(items: list, cfg: DopplerConfig) -> None:
@@ -89,6 +149,145 @@ def residuals(items: list, cfg: DopplerConfig) -> None:
     )
 
 
+def row_body_velocity(scan, truth) -> np.ndarray:
+    """``(A, 2)`` true body-frame ``(v_x, v_y)`` at each row's time, from the row poses."""
+    p = truth.row_poses
+    t = scan.timestamps.astype(np.float64) * 1e-6
+    dp = np.gradient(p[:, :2], t, axis=0)
+    c, s = np.cos(p[:, 2]), np.sin(p[:, 2])
+    return np.stack([c * dp[:, 0] + s * dp[:, 1], -s * dp[:, 0] + c * dp[:, 1]], axis=1)
+
+
+def _phase(truth, prev, nxt) -> str:
+    """Steady straight, turning (|yaw rate| > 0.05 rad/s) or speed changing (> 0.1 m/s²)."""
+    if abs(truth.velocity[2]) > 0.05:
+        return "turning"
+    ends = [x for x in (prev, nxt) if x is not None]
+    dt = (ends[-1].velocity_time_us - ends[0].velocity_time_us) * 1e-6 if len(ends) == 2 else 0
+    if dt > 0 and abs(ends[-1].velocity[0] - ends[0].velocity[0]) / dt > 0.1:
+        return "speed changing"
+    return "steady straight"
+
+
+def _ghost_lag(scan, cfg: DopplerConfig, m) -> np.ndarray:
+    """Whether each measurement's pair correlates at twice its shift (a 2r ghost's lobe).
+
+    The pair's profiles are correlated at the lags ``2s − 2 … 2s + 2`` (bins); a local
+    maximum there above 0.3 of the pair's peak counts as a ghost lobe.
+    """
+    # The pairs of m are found again from their times (each pair's mean row time).
+    from fusionodom.estimators.doppler.radial import _window, neighbour_pairs
+
+    up, down = neighbour_pairs(scan)
+    t = 0.5 * (scan.timestamps[up].astype(np.float64) + scan.timestamps[down])
+    idx = np.searchsorted(t, m.time_us)
+    idx = np.clip(idx, 0, t.size - 1)
+    lo, hi = _window(scan, cfg.radial)
+    prof = (
+        denoise_profiles_tensor(
+            torch.from_numpy(np.ascontiguousarray(scan.power[:, lo:hi])).float(), cfg.radial.denoise
+        )
+        .double()
+        .numpy()
+    )
+    gain = 2.0 * scan.doppler_beta_s + (scan.timestamps[down] - scan.timestamps[up]) * 1e-6
+    out = np.zeros(m.count, bool)
+    for q, i in enumerate(idx):
+        a, b = prof[up[i]], prof[down[i]]
+        s0 = -m.u[q] * gain[i] / scan.bin_size_m  # down relative to up (bins)
+        norm = np.sqrt(np.sum(a * a) * np.sum(b * b)) + 1e-12
+        lags = np.arange(int(np.round(2 * s0)) - 3, int(np.round(2 * s0)) + 4)
+        # Σ_r a(r) b(r + k): b is the down row, k its lag behind the up row.
+        c = np.array(
+            [
+                np.dot(a[max(0, -k) : a.size - max(0, k)], b[max(0, k) : b.size - max(0, -k)])
+                for k in lags
+            ]
+        )
+        c /= norm
+        mid = c[1:-1]
+        locmax = (mid >= c[:-2]) & (mid >= c[2:]) & (np.abs(lags[1:-1] - s0) > 2)
+        out[q] = bool(np.any(locmax & (mid > 0.3 * m.peak[q])))
+    return out
+
+
+def contributions(items: list, cfg: DopplerConfig, ghost_lags: bool = False) -> list[dict]:
+    """Per scan: its v_x error split into measurement groups (module docstring), % of v_x.
+
+    One dict per scan with ``"reference"``, ``"total"`` and ``(grouping, group)`` keys.
+    """
+    out = []
+    for k, (scan, truth) in enumerate(items):
+        v = truth.velocity
+        if v[0] <= 1.0 or not scan.has_doppler:
+            continue
+        m = radial_velocities(scan, cfg.radial)
+        fit = fit_body_velocity(m.azimuth, m.u, m.time_us, cfg.fit)
+        if not fit.valid:
+            continue
+        vb = row_body_velocity(scan, truth)
+        ts = scan.timestamps.astype(np.float64)
+        vx = np.interp(m.time_us, ts, vb[:, 0])
+        vy = np.interp(m.time_us, ts, vb[:, 1])
+        a = np.stack([np.cos(m.azimuth), np.sin(m.azimuth)], axis=1)
+        aw = a * fit.weights[:, None]
+        h = np.linalg.solve(aw.T @ a, aw.T)[0]  # d v̂_x / d u_i
+        ut = vx * a[:, 0] + vy * a[:, 1]
+        c = 100.0 * h * (m.u - ut) / v[0]
+        row = {
+            "reference": 100.0 * (float(h @ ut) - v[0]) / v[0],
+            "total": float(c.sum()),
+            "fit": float(fit.v[0]),
+            "true": float(v[0]),
+        }
+        prev = items[k - 1][1] if k > 0 else None
+        nxt = items[k + 1][1] if k + 1 < len(items) else None
+        deg = np.degrees(np.mod(m.azimuth, 2 * np.pi))
+        groups = {
+            "phase": np.full(m.count, _phase(truth, prev, nxt)),
+            "sector": np.select(
+                [(deg < 30) | (deg >= 330), (deg >= 150) & (deg < 210), deg < 180],
+                ["forward ±30°", "backward ±30°", "right 30–150°"],
+                "left 210–330°",
+            ),
+            "peak": np.array(["< 0.5", "0.5–0.7", "0.7–0.9", "≥ 0.9"])[
+                np.digitize(m.peak, [0.5, 0.7, 0.9])
+            ],
+        }
+        if ghost_lags:
+            groups["lobe at 2s"] = np.where(_ghost_lag(scan, cfg, m), "yes", "no")
+        for name, lab in groups.items():
+            for g in np.unique(lab):
+                row[(name, str(g))] = float(c[lab == g].sum())
+        out.append(row)
+    return out
+
+
+def print_contributions(rows: list[dict]) -> None:
+    """Print :func:`contributions` (means over scans, % of v_x, ± standard errors)."""
+
+    # Weighted by v_x², as the slope is: Σ v² (v̂/v − 1) / Σ v² is the scale bias.
+    w = np.array([r["true"] ** 2 for r in rows])
+    w /= w.sum()
+
+    def ms(key) -> str:
+        x = np.array([r.get(key, 0.0) for r in rows])  # 0: the scan had no such measurement
+        mean = float(w @ x)
+        se = np.sqrt(np.sum(w * w * (x - mean) ** 2) * x.size / max(x.size - 1, 1))
+        return f"{mean:+.3f} ± {se:.3f}"
+
+    print(f"  v_x error split over {len(rows)} scans (% of v_x, v_x²-weighted mean ± s.e.):")
+    print(
+        "    reference (fit of the true u at each pair's time − truth at mid-sweep): "
+        + ms("reference")
+    )
+    print(f"    measurements (fit − fit of the true u): {ms('total')}")
+    keys = sorted({k for r in rows for k in r if isinstance(k, tuple)})
+    for name in dict.fromkeys(k[0] for k in keys):
+        cells = "; ".join(f"{g} {ms((n, g))}" for n, g in keys if n == name)
+        print(f"    by {name}: {cells}")
+
+
 def point_targets(cfg: DopplerConfig, seed: int = 0, reps: int = 200) -> None:
     """Shift error (bins) of single point returns against the sub-bin fraction."""
     rng = np.random.default_rng(seed)
@@ -118,6 +317,12 @@ def main() -> None:
         __doc__.splitlines()[0],
         extra=lambda ap: (
             ap.add_argument("--residuals", action="store_true", help="per-measurement breakdown"),
+            ap.add_argument(
+                "--ghost-lags",
+                action="store_true",
+                help="with --residuals: also group by a correlation lobe at twice the shift "
+                "(slow: one Python loop per measurement)",
+            ),
             ap.add_argument("--point-targets", action="store_true", help="sub-bin shift errors"),
             ap.add_argument(
                 "--no-bearing-correction",
@@ -125,17 +330,74 @@ def main() -> None:
                 help="attribute each pair to its mean azimuth (radial.beam_width_deg = 0), "
                 "as before the beam-bearing correction; default: corrected",
             ),
+            ap.add_argument(
+                "--seeds",
+                type=int,
+                nargs="+",
+                default=None,
+                help="several seeds, pooled (overrides --seed)",
+            ),  # fmt: skip
+            ap.add_argument(
+                "--no-ghost-2r",
+                action="store_true",
+                help="simulate without the ego double-bounce ghosts (ghost_2r_max_range_m=0.01)",
+            ),
         ),
     )
     cfg = DopplerConfig()
     if args.no_bearing_correction:
         cfg = DopplerConfig(radial=replace(cfg.radial, beam_width_deg=0.0))
+    seeds = args.seeds if args.seeds else [args.seed]
+    tag = " (no 2r ghosts)" if args.no_ghost_2r else ""
     for route in args.routes:
-        items = simulated(route, args.duration, args.seed, args.cache)
-        b, se, n = scale_bias(items, cfg)
-        print(f"{route:8s} v_x scale bias {b:+.3f} % ± {se:.3f} ({n} scans, seed {args.seed})")
-        if args.residuals:
-            residuals(items, cfg)
+        per_seed, est, true, con = [], [], [], []
+        for seed in seeds:
+            items = simulated_variant(route, args.duration, seed, args.cache, not args.no_ghost_2r)
+            if args.residuals:  # one pass: the split's rows carry the fit and the truth
+                rows = contributions(items, cfg, args.ghost_lags)
+                con += rows
+                e = np.array([r["fit"] for r in rows])
+                t = np.array([r["true"] for r in rows])
+            else:
+                e, t = scan_pairs(items, cfg)
+            b, se = _slope(e, t)
+            per_seed.append((b, _block_se(e, t)))
+            est.append(e)
+            true.append(t)
+            n = t.size
+            print(
+                f"{route:8s} v_x scale bias {b:+.3f} % ± {se:.3f} ({n} scans, seed {seed}; "
+                f"± {per_seed[-1][1]:.3f} from 10-scan blocks){tag}"
+            )
+            if args.residuals:
+                if len(seeds) == 1:
+                    residuals(items, cfg)
+        if len(seeds) > 1:
+            b, se = _slope(np.concatenate(est), np.concatenate(true))
+            bse = float(
+                np.sqrt(
+                    np.sum(
+                        [
+                            _block_se(e, t) ** 2 * np.sum(t * t) ** 2
+                            for e, t in zip(est, true, strict=True)
+                        ]
+                    )
+                )
+                / np.sum([np.sum(t * t) for t in true])
+            )
+            bs, ses = np.array(per_seed).T
+            w = 1.0 / ses**2
+            mean = float(np.sum(w * bs) / np.sum(w))
+            chi2 = float(np.sum(w * (bs - mean) ** 2))
+            print(
+                f"{route:8s} pooled over seeds {' '.join(map(str, seeds))}: {b:+.3f} % ± {se:.3f} "
+                f"(± {bse:.3f} from blocks; {sum(t.size for t in true)} scans); per-seed "
+                f"spread: χ² {chi2:.1f} on {len(seeds) - 1} degrees of freedom (block s.e.), "
+                f"seed biases s.d. {bs.std(ddof=1):.3f} against a median block s.e. "
+                f"{np.median(ses):.3f}{tag}"
+            )
+        if con:
+            print_contributions(con)
     if args.point_targets:
         point_targets(cfg)
 
