@@ -23,12 +23,15 @@ scans and the χ² of the per-seed biases about their weighted mean (is the scat
 between seeds what the standard errors promise?). ``--no-ghost-2r`` simulates without
 the ego double-bounce ghosts (``SensorConfig(ghost_2r_max_range_m=0.01)``), for the
 comparison in ``docs/estimators.md``.
+``--synthetic-turn`` measures steady turns on synthetic scenes (no simulator: known
+points and segments), against the same scenes driven straight.
 ``--point-targets`` measures the shift error of single point returns (Gaussian, 1–4 bins
 wide, on exponential noise) against the sub-bin fraction of the true shift.
 
     python benchmarks/doppler_scale_bias.py --routes tunnel campus mixed wall --duration 20
     python benchmarks/doppler_scale_bias.py --routes tunnel --residuals --point-targets
     python benchmarks/doppler_scale_bias.py --routes wall --duration 60 --seeds 21 22 23 24
+    python benchmarks/doppler_scale_bias.py --routes wall --seed 21 --synthetic-turn
 """
 
 from __future__ import annotations
@@ -158,15 +161,20 @@ def row_body_velocity(scan, truth) -> np.ndarray:
     return np.stack([c * dp[:, 0] + s * dp[:, 1], -s * dp[:, 0] + c * dp[:, 1]], axis=1)
 
 
-def _phase(truth, prev, nxt) -> str:
-    """Steady straight, turning (|yaw rate| > 0.05 rad/s) or speed changing (> 0.1 m/s²)."""
+def _phase(truth, prev, nxt, heading0: float) -> str:
+    """Turning (|yaw rate| > 0.05 rad/s), speed changing (> 0.1 m/s²) or steady straight.
+
+    Steady straights are "outbound" within 90° of the log's first heading, else "return"
+    (on the wall: towards the facade and away from it).
+    """
     if abs(truth.velocity[2]) > 0.05:
         return "turning"
     ends = [x for x in (prev, nxt) if x is not None]
     dt = (ends[-1].velocity_time_us - ends[0].velocity_time_us) * 1e-6 if len(ends) == 2 else 0
     if dt > 0 and abs(ends[-1].velocity[0] - ends[0].velocity[0]) / dt > 0.1:
         return "speed changing"
-    return "steady straight"
+    back = abs(np.angle(np.exp(1j * (truth.pose[2] - heading0)))) > 0.5 * np.pi
+    return "steady straight, " + ("return" if back else "outbound")
 
 
 def _ghost_lag(scan, cfg: DopplerConfig, m) -> np.ndarray:
@@ -244,7 +252,7 @@ def contributions(items: list, cfg: DopplerConfig, ghost_lags: bool = False) -> 
         nxt = items[k + 1][1] if k + 1 < len(items) else None
         deg = np.degrees(np.mod(m.azimuth, 2 * np.pi))
         groups = {
-            "phase": np.full(m.count, _phase(truth, prev, nxt)),
+            "phase": np.full(m.count, _phase(truth, prev, nxt, items[0][1].pose[2])),
             "sector": np.select(
                 [(deg < 30) | (deg >= 330), (deg >= 150) & (deg < 210), deg < 180],
                 ["forward ±30°", "backward ±30°", "right 30–150°"],
@@ -312,6 +320,36 @@ def point_targets(cfg: DopplerConfig, seed: int = 0, reps: int = 200) -> None:
         print(f"| {width:g} | {cells} | {np.mean(row):+.4f} |")
 
 
+def synthetic_turn(cfg: DopplerConfig, scenes: int = 30, speed: float = 4.0) -> None:
+    """v_x error of steady turns on synthetic scenes, paired with the same scenes straight.
+
+    ``tests/synthetic_radar.py``'s rich scenes (points and segments, log-power rows,
+    motion-distorted sweeps), ``speed`` m/s, yaw rates 0 and ±0.5 rad/s (the wall's
+    U-turns: +0.5, clockwise).
+    """
+    sys.path.insert(0, str(ROOT / "tests"))
+    from synthetic_radar import render_scan, rich_scene
+
+    base = None
+    for w in (0.0, 0.5, -0.5):
+        err = []
+        for seed in range(scenes):
+            scan = render_scan(
+                rich_scene(seed=seed), (0, 0, 0), body_velocity=(speed, 0.0), yaw_rate=w,
+                chirp="even_up", distort=True, seed=seed, counts_per_db=2.0,
+                sigma_az_deg=0.77, bins=350, bin_size=0.1,
+            )  # fmt: skip
+            err.append(scan_velocity(scan, cfg).v[0] - speed)
+        err = 1e3 * np.asarray(err)
+        base = err if base is None else base
+        d = err - base
+        print(
+            f"  synthetic turn, yaw rate {w:+.1f} rad/s: v_x error {err.mean():+.2f} ± "
+            f"{err.std(ddof=1) / np.sqrt(scenes):.2f} mm/s; minus the same scenes at yaw 0: "
+            f"{d.mean():+.2f} ± {d.std(ddof=1) / np.sqrt(scenes):.2f} mm/s ({scenes} scenes)"
+        )
+
+
 def main() -> None:
     args = route_arguments(
         __doc__.splitlines()[0],
@@ -324,6 +362,9 @@ def main() -> None:
                 "(slow: one Python loop per measurement)",
             ),
             ap.add_argument("--point-targets", action="store_true", help="sub-bin shift errors"),
+            ap.add_argument(
+                "--synthetic-turn", action="store_true", help="steady turns on synthetic scenes"
+            ),
             ap.add_argument(
                 "--no-bearing-correction",
                 action="store_true",
@@ -372,6 +413,8 @@ def main() -> None:
             if args.residuals:
                 if len(seeds) == 1:
                     residuals(items, cfg)
+                else:
+                    print_contributions(rows)
         if len(seeds) > 1:
             b, se = _slope(np.concatenate(est), np.concatenate(true))
             bse = float(
@@ -397,9 +440,13 @@ def main() -> None:
                 f"{np.median(ses):.3f}{tag}"
             )
         if con:
+            if len(seeds) > 1:
+                print(f"{route:8s} seeds {' '.join(map(str, seeds))} together:")
             print_contributions(con)
     if args.point_targets:
         point_targets(cfg)
+    if args.synthetic_turn:
+        synthetic_turn(cfg)
 
 
 if __name__ == "__main__":
