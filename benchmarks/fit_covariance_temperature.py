@@ -4,7 +4,9 @@ The translation covariance of the scan matcher is ``τ_p (1 − C*) H⁻¹`` plu
 the volume's local maxima (``fusionodom/estimators/correlative/covariance.py``); τ_p is
 the one calibrated constant. This script simulates the training log (never a reporting
 or test log), runs the estimator as ``Pipeline.run`` does (with the next scan, so the
-default lookahead de-skew applies) once per candidate τ_p and prints, per section of the
+default lookahead de-skew applies) once, recomputes the translation covariance from each
+estimate's correlation volume (``grids["txy"]``) for every candidate τ_p (the mean does
+not depend on it) and prints, per section of the
 route (campus, car park, link, tunnel), the t_x NEES ``mean((err/σ)²)`` and the fraction
 inside 2σ. Pick the τ_p that puts the feature-rich sections (campus, wall / car park)
 inside [0.5, 2]; the tunnel and the open link are not matcher territory.
@@ -29,6 +31,7 @@ from calibration_nees import simulated  # noqa: E402
 
 from fusionodom import create_estimator  # noqa: E402
 from fusionodom.estimators.base import estimate_pair  # noqa: E402
+from fusionodom.estimators.correlative.covariance import translation_covariance  # noqa: E402
 from fusionodom.metrics import calibration  # noqa: E402
 from fusionodom.sim.routes import build_route  # noqa: E402
 
@@ -59,15 +62,27 @@ def main() -> None:
     gt = np.array([t.relative for _, t in items[1:]])
     print("| τ_p | section | frames | t_x NEES | t_x in 2σ | t_x RMS (m) | median σ_x (m) |")
     print("|---:|---|---:|---:|---:|---:|---:|")
+    est = create_estimator("correlative")
+    temperature = est.config.matcher.temperature
+    mu = np.full((len(items) - 1, 3), np.nan)
+    grids: list = [None] * (len(items) - 1)
+    for k in tqdm(range(1, len(items)), desc="correlative", leave=False):
+        nxt = items[k + 1][0] if k + 1 < len(items) else None
+        e = estimate_pair(est, items[k - 1][0], items[k][0], nxt)
+        if e.valid:
+            mu[k - 1], grids[k - 1] = e.mean, e.grids["txy"]
+            g = e.grids["txy"]
+            again = translation_covariance(
+                g.scores, g.support_x, temperature, est.config.covariance_temperature
+            )
+            if not np.allclose(again, e.cov[:2, :2], rtol=1e-9, atol=1e-15):
+                raise SystemExit("the volume's covariance is not the estimate's: script stale")
     for tau in args.taus:
-        est = create_estimator("correlative", covariance_temperature=tau)
-        mu = np.full((len(items) - 1, 3), np.nan)
-        sd = np.full((len(items) - 1, 3), np.nan)
-        for k in tqdm(range(1, len(items)), desc=f"τ_p={tau:g}", leave=False):
-            nxt = items[k + 1][0] if k + 1 < len(items) else None
-            e = estimate_pair(est, items[k - 1][0], items[k][0], nxt)
-            if e.valid:
-                mu[k - 1], sd[k - 1] = e.mean, e.std
+        sd = np.full_like(mu, np.nan)
+        for i, g in enumerate(grids):
+            if g is not None:
+                cov = translation_covariance(g.scores, g.support_x, temperature, tau)
+                sd[i, :2] = np.sqrt(np.diag(cov))
         for sec in dict.fromkeys(kind):
             m = kind == sec
             c = calibration(gt[m], mu[m], sd[m])["tx"]
