@@ -15,6 +15,7 @@ check) costs no torch import (issue 14).
 
 from __future__ import annotations
 
+import functools
 import sys
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
@@ -99,7 +100,30 @@ def _xp(x: Any) -> Any:
     return torch
 
 
+@functools.lru_cache(maxsize=32)
+def _transfer(m: int, sig: float, kind: Any) -> Any:
+    """The Gaussian's transfer function on the ``rfft`` frequencies of length ``m``.
+
+    Cached per (length, σ, array kind): the Doppler stage asks for the same one every
+    scan. ``kind`` is ``None`` for NumPy (float64), else a torch ``(dtype, device)``.
+    Callers must not modify the result.
+    """
+    if kind is None:
+        freq = np.fft.rfftfreq(m)
+        return np.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
+    import torch
+
+    freq = torch.fft.rfftfreq(m, dtype=kind[0], device=kind[1])
+    return torch.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
+
+
 def _floor(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> Any:
+    """Each row of ``x`` smoothed by a Gaussian of σ = ``sigma_bins`` (see :func:`_floor_full`)."""
+    full, pad = _floor_full(x, sigma_bins)
+    return full[:, pad : pad + x.shape[-1]]
+
+
+def _floor_full(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> tuple[Any, int]:
     """Each row smoothed by a Gaussian of σ = ``sigma_bins``: the slowly varying floor.
 
     A convolution, so shift-invariant: two rows that show the same targets ``s`` bins
@@ -108,7 +132,9 @@ def _floor(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> Any:
     an unshifted piecewise-linear floor whose residue added a zero-lag component to
     their correlation and shrank the measured Doppler shift, a −0.3 % scale bias in v_x.)
     The Gaussian is applied by FFT, exactly (its transfer function), on rows padded by
-    4σ with their end values so the circular wrap-around meets no edge.
+    4σ with their end values (zeros beyond, up to the FFT length ``m``) so the circular
+    wrap-around meets no edge. Returns ``(a, m)`` rows whose ``[pad, pad + n)`` columns
+    are the floor, and ``pad``.
     """
     xp = _xp(x)
     a, n = x.shape
@@ -116,16 +142,21 @@ def _floor(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> Any:
     pad = max(1, int(np.ceil(4.0 * sig)))
     m = _next_fast_len(n + 2 * pad)
     if xp is np:  # float64: NumPy's float32 FFT is no faster, here ~2× slower
-        padded = np.pad(x.astype(np.float64), ((0, 0), (pad, pad)), mode="edge")
-        freq = np.fft.rfftfreq(m)
+        padded = np.zeros((a, m))
+        kind = None
     else:
-        import torch.nn.functional as nnf
-
-        padded = nnf.pad(x[:, None], (pad, pad), mode="replicate")[:, 0]
-        freq = xp.fft.rfftfreq(m, dtype=x.dtype)
-    transfer = xp.exp(-2.0 * (np.pi * sig) ** 2 * freq * freq)
-    out = xp.fft.irfft(xp.fft.rfft(padded, m, -1) * transfer, m, -1)
-    return out[:, pad : pad + n]
+        padded = x.new_empty((a, m))
+        kind = (x.dtype, x.device)
+    # One buffer at the FFT length, filled in place (no pad copy, no padding in rfft).
+    padded[:, pad : pad + n] = x
+    padded[:, :pad] = x[:, :1]
+    padded[:, pad + n : n + 2 * pad] = x[:, -1:]
+    if xp is not np:
+        padded[:, n + 2 * pad :] = 0.0
+    spec = xp.fft.rfft(padded, axis=-1) if xp is np else xp.fft.rfft(padded, dim=-1)
+    spec *= _transfer(m, sig, kind)
+    full = xp.fft.irfft(spec, m, -1)
+    return full, pad
 
 
 def _denoise_rows(x: Any, cfg: DenoiseSettings) -> Any:
@@ -135,14 +166,19 @@ def _denoise_rows(x: Any, cfg: DenoiseSettings) -> Any:
     and returned, as float64.
     """
     xp = _xp(x)
-    hp = x - _floor(x, cfg.sigma_bins)
+    n = x.shape[-1]
+    full, pad = _floor_full(x, cfg.sigma_bins)
+    hp = x - full[:, pad : pad + n]  # contiguous: the profiles' one copy
     # Noise σ from the values below the floor: targets only add power, so the lower half
-    # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2.
-    sigma = xp.sqrt(2.0 * xp.square(hp.clip(max=0.0)).mean(-1)[:, None])
+    # is noise alone; for symmetric noise E[min(q, 0)²] = σ²/2, so σ = √(2/n)·‖min(q, 0)‖.
+    below = full[:, :n]  # the floor's buffer, free now, as scratch
+    xp.minimum(hp, 0.0, out=below) if xp is np else xp.clamp(hp, max=0.0, out=below)
+    norm = np.linalg.norm(below, axis=-1) if xp is np else xp.linalg.vector_norm(below, dim=-1)
+    sigma = (norm * np.sqrt(2.0 / n))[:, None]
     thr = cfg.z_q * sigma.clip(min=1e-6)
     if cfg.soft:
-        out = hp - thr
-        return xp.clip(out, 0.0, None, out=out)
+        hp -= thr
+        return xp.clip(hp, 0.0, None, out=hp) if xp is np else hp.clamp_(min=0.0)
     hp[hp <= thr] = 0.0
     return hp
 
