@@ -139,3 +139,49 @@ def test_numpy_and_torch_paths_agree(soft):
     np.testing.assert_allclose(s_np, s_torch, atol=1e-3)
     np.testing.assert_allclose(peak_np, peak_torch, atol=1e-5)
     assert np.all(peak_np > 0.9)
+
+
+def _reference_floor(x, sigma):
+    """The floor's definition, written out: rows edge-padded by ⌈4σ⌉, zero-filled up to
+    the 5-smooth length m, one length-m FFT with the Gaussian's transfer function."""
+    from fusionodom.radar.zigzag import _next_fast_len
+
+    n = x.shape[-1]
+    pad = int(np.ceil(4 * sigma))
+    m = _next_fast_len(n + 2 * pad)
+    padded = np.pad(x.astype(np.float64), ((0, 0), (pad, pad)), mode="edge")
+    f = np.fft.rfftfreq(m)
+    out = np.fft.irfft(np.fft.rfft(padded, m) * np.exp(-2 * (np.pi * sigma * f) ** 2), m)
+    return out[:, pad : pad + n], m
+
+
+@pytest.mark.parametrize("n, sigma", [(3509, 15.0), (1000, 15.0), (50, 40.0), (1909, 15.0)])
+def test_floor_equals_its_definition_for_odd_and_even_fft_lengths(n, sigma):
+    # 3509, 1000 and 50 bins give odd m (computed from a longer even buffer), 1909 even.
+    rng = np.random.default_rng(n)
+    x = (rng.random((5, n)) * 50 + np.linspace(0, 300, n)).astype(np.float32)
+    x[:, 0] += 500.0  # distinct edge values: the wrap-around is visible if wrong
+    x[:, -1] -= 200.0
+    ref, _ = _reference_floor(x, sigma)
+    scale = np.abs(ref).max()
+    np.testing.assert_allclose(_floor(x, sigma), ref, rtol=0, atol=1e-12 * scale)
+    got = _floor(torch.from_numpy(x), sigma).numpy()
+    np.testing.assert_allclose(got, ref, rtol=0, atol=2e-6 * scale)  # float32 rounding
+
+
+@pytest.mark.parametrize("soft", [True, False])
+def test_denoise_equals_the_written_out_threshold(soft):
+    rng = np.random.default_rng(7)
+    x = (rng.standard_normal((20, 1909)) * 2 + 10 + 30 * pulses(1909, [300, 900])).astype(
+        np.float32
+    )
+    cfg = DenoiseSettings(z_q=1.0 if soft else 2.5, soft=soft)
+    floor, _ = _reference_floor(x, cfg.sigma_bins)
+    hp = x - floor
+    sigma = np.sqrt(2.0 * np.mean(np.minimum(hp, 0.0) ** 2, axis=-1))[:, None]
+    thr = cfg.z_q * np.maximum(sigma, 1e-6)
+    ref = np.maximum(hp - thr, 0.0) if soft else np.where(hp > thr, hp, 0.0)
+    np.testing.assert_allclose(denoise_profiles(x, cfg), ref, rtol=0, atol=1e-5)
+    got = denoise_profiles_tensor(torch.from_numpy(x), cfg).numpy()
+    near = np.abs(hp - thr) < 1e-4  # float32 may cut a bin at the threshold either way
+    np.testing.assert_allclose(got[~near], ref[~near], rtol=0, atol=1e-4)

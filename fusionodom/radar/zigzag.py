@@ -140,12 +140,23 @@ def _floor_full(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> tup
     a, n = x.shape
     sig = max(float(sigma_bins), 1e-3)
     pad = max(1, int(np.ceil(4.0 * sig)))
-    m = _next_fast_len(n + 2 * pad)
+    m = _next_fast_len(n + 2 * pad)  # the period that defines the floor
+    size, over, tail = m, 0, 0
+    if m % 2:
+        # Odd lengths are slow real FFTs (MKL: 3645 costs ~1.6× 3840). The same floor
+        # from an even length: the kept columns only see the m-periodic padded rows
+        # within ``reach`` = 8σ of them (the Gaussian's weight beyond is < 2e-15), so
+        # a longer buffer that holds those values at the same circular offsets, i.e.
+        # the period's first ``over`` values again after it and its last ``tail``
+        # values wrapped to the end, gives the same result.
+        reach = 2 * pad
+        over, tail = max(0, n + pad + reach - m), reach - pad
+        size = 2 * _next_fast_len(-(-max(m + over + tail, n + 2 * reach) // 2))
     if xp is np:  # float64: NumPy's float32 FFT is no faster, here ~2× slower
-        padded = np.zeros((a, m))
+        padded = np.zeros((a, size))
         kind = None
     else:
-        padded = x.new_empty((a, m))
+        padded = x.new_empty((a, size))
         kind = (x.dtype, x.device)
     # One buffer at the FFT length, filled in place (no pad copy, no padding in rfft).
     padded[:, pad : pad + n] = x
@@ -153,9 +164,12 @@ def _floor_full(x: torch.Tensor | NDArray[np.float32], sigma_bins: float) -> tup
     padded[:, pad + n : n + 2 * pad] = x[:, -1:]
     if xp is not np:
         padded[:, n + 2 * pad :] = 0.0
+    if size != m:
+        padded[:, m : m + over] = padded[:, :over]
+        padded[:, size - tail :] = padded[:, m - tail : m]
     spec = xp.fft.rfft(padded, axis=-1) if xp is np else xp.fft.rfft(padded, dim=-1)
-    spec *= _transfer(m, sig, kind)
-    full = xp.fft.irfft(spec, m, -1)
+    spec *= _transfer(size, sig, kind)
+    full = xp.fft.irfft(spec, size, -1)
     return full, pad
 
 
@@ -238,11 +252,12 @@ def row_pair_shifts(
     if fi.size and np.all(se == fi + 1) and np.all(np.diff(fi) == 1):
         # Consecutive rows (the usual case): slices instead of gathers.
         s0, s1 = int(fi[0]), int(fi[-1]) + 1
-        prod = xp.conj(spec[s0:s1]) * spec[s0 + 1 : s1 + 1]
+        # b · conj(a), not conj(a) · b: torch resolves the lazy conjugate ~1.5× faster so.
+        prod = spec[s0 + 1 : s1 + 1] * xp.conj(spec[s0:s1])
         na, nb = rms[s0:s1], rms[s0 + 1 : s1 + 1]
     else:
         i, j = (fi, se) if xp is np else (xp.from_numpy(fi), xp.from_numpy(se))
-        prod = xp.conj(spec[i]) * spec[j]
+        prod = spec[j] * xp.conj(spec[i])
         na, nb = rms[i], rms[j]
     # corr[k] = Σ_r a[r] · b[r + k]: its peak is at the shift of b relative to a.
     corr = xp.fft.irfft(prod, nfft, -1)
