@@ -262,9 +262,14 @@ def row_pair_shifts(
     # corr[k] = Σ_r a[r] · b[r + k]: its peak is at the shift of b relative to a.
     corr = xp.fft.irfft(prod, nfft, -1)
     window = xp.concatenate([corr[:, nfft - lag :], corr[:, : lag + 1]], 1)
-    lags = xp.arange(-lag, lag + 1)
     norm = na * nb
     window = window / norm.clip(min=1e-12)[:, None]
+    if xp is not np:
+        # The peak search on the small (pairs × lags) window in NumPy, in the window's
+        # dtype: the same arithmetic, with a fraction of torch's per-operation overhead.
+        window, norm = (v.detach().cpu().numpy() for v in (window, norm))
+        xp = np
+    lags = np.arange(-lag, lag + 1).astype(window.dtype)
     w = window.shape[-1]
     k = window.argmax(-1)
     rows = xp.arange(window.shape[0])
