@@ -235,9 +235,10 @@ def row_pair_shifts(
 
     Each row is Fourier transformed once (one batched ``rfft``), however many pairs it
     belongs to, so matching every neighbouring pair of a scan costs one forward
-    transform per row and one inverse per pair. A torch tensor is processed by torch
-    (on its device, in its dtype); anything else as a float64 NumPy array, without
-    importing torch. Semantics as :func:`pair_shifts`.
+    transform per row and one inverse per pair. A torch tensor is transformed by torch
+    (on its device, in its dtype), and only the small (pairs × lags) correlation window
+    is searched for its peak in NumPy, in the same dtype; anything else as a float64
+    NumPy array, without importing torch. Semantics as :func:`pair_shifts`.
     """
     is_tensor = "torch" in sys.modules and isinstance(profiles, sys.modules["torch"].Tensor)
     x = profiles if is_tensor else np.asarray(profiles, dtype=np.float64)
@@ -252,7 +253,8 @@ def row_pair_shifts(
     if fi.size and np.all(se == fi + 1) and np.all(np.diff(fi) == 1):
         # Consecutive rows (the usual case): slices instead of gathers.
         s0, s1 = int(fi[0]), int(fi[-1]) + 1
-        # b · conj(a), not conj(a) · b: torch resolves the lazy conjugate ~1.5× faster so.
+        # b · conj(a), not conj(a) · b: the same products, but torch resolves a lazy
+        # conjugate in the second factor faster (~0.65 vs ~1.0 ms at 399 × 1001 bins).
         prod = spec[s0 + 1 : s1 + 1] * xp.conj(spec[s0:s1])
         na, nb = rms[s0:s1], rms[s0 + 1 : s1 + 1]
     else:
