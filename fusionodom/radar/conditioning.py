@@ -12,8 +12,8 @@ at zero shift in every pair of scans, pulling a correlative matcher's estimate s
   with motion compensation on, the simulated routes matched better without one).
 
 :func:`condition_polar` removes them in that order: it blanks ``r < min_range_m``,
-subtracts a per-range quantile over azimuth (the median is what is the same in every
-direction; the default 75th percentile also removes most of the diffuse clutter and the
+subtracts a per-range quantile over azimuth (the median: what is the same in every
+direction, the default; a higher quantile also removes the diffuse clutter and the
 sensor-bound occlusion shadows in it), clamps at 0, and suppresses speckle with a
 detector: the Cen-2018-style filter of
 :func:`fusionodom.radar.zigzag.denoise_profiles` (a per-row floor and a noise threshold
@@ -61,10 +61,12 @@ class ConditioningSettings:
             sensor's position, not to the world, and sweep faster than the scene as
             the vehicle moves (a shadow cast by an object at distance d is displaced
             by t·(R/d − 1) at range R), pulling the translation long in proportion to
-            the speed. Default 0.75: on the simulated campus and mixed routes (dev
-            seeds 21, 22) median translation error 0.0138 → 0.0125 m on average, yaw
-            RMS unchanged or lower, same cost; 0.9 removed more of the bias but lost
-            yaw in the turns of one of the four (``docs/estimators.md``).
+            the speed. Default 0.5: 0.75 lowered the median per-frame translation
+            error on the campus and mixed routes (dev seeds 21, 22; reporting seeds
+            1, 5) but, as the default, made the raw matcher's KITTI drift worse in the
+            demo and in the benchmark's campus and mixed rows (more frames fail in
+            the tunnel and car park), so it was reverted; 0.9 removed more of the
+            bias but lost yaw in turns on one of four (``docs/estimators.md``).
         speckle: ``"cen"`` (Cen 2018 floor + threshold, soft), ``"cfar"``
             (cell-averaging CFAR along range) or ``"none"`` (default: on the simulated
             campus route with de-skew, ``"none"`` gave 0.012 m median error against
@@ -79,7 +81,7 @@ class ConditioningSettings:
     enabled: bool = True
     min_range_m: float = 2.5
     background: bool = True
-    background_quantile: float = 0.75
+    background_quantile: float = 0.5
     speckle: str = "none"
     cen_sigma_bins: float = 15.0
     cen_z_q: float = 2.5

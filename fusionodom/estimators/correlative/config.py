@@ -94,7 +94,7 @@ class CorrelativeConfig:
     subpixel: SubpixelSettings = SubpixelSettings()
     conditioning: ConditioningSettings = ConditioningSettings()
     deskew: DeskewSettings = DeskewSettings()
-    covariance_temperature: float = 0.002
+    covariance_temperature: float = 0.003
 
     def __post_init__(self) -> None:
         check_positive("correlative option covariance_temperature", self.covariance_temperature)
