@@ -28,22 +28,18 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from calibration_nees import simulated  # noqa: E402
+from fusion_by_section import section_kinds  # noqa: E402
 
 from fusionodom import create_estimator  # noqa: E402
 from fusionodom.estimators.base import estimate_pair  # noqa: E402
 from fusionodom.estimators.correlative.covariance import translation_covariance  # noqa: E402
 from fusionodom.metrics import calibration  # noqa: E402
-from fusionodom.sim.routes import build_route  # noqa: E402
 
 
 def section_of_pairs(items: list, route: str, duration: float, seed: int) -> np.ndarray:
     """The section kind of each pair (scan k−1 → k), by the distance travelled at scan k."""
-    scene = build_route(route, duration_s=duration, seed=seed)
-    starts = np.array([s for s, _ in scene.sections])
-    kinds = [k for _, k in scene.sections]
     steps = [float(np.hypot(*t.relative[:2])) for _, t in items[1:]]
-    dist = np.cumsum(steps)
-    return np.array([kinds[i] for i in np.searchsorted(starts, dist, side="right") - 1])
+    return section_kinds(np.cumsum(steps), route, duration, seed)
 
 
 def main() -> None:

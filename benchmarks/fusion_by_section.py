@@ -31,13 +31,17 @@ from fusionodom.pipeline.steps import StepRecorder  # noqa: E402
 from fusionodom.sim.routes import build_route  # noqa: E402
 
 
-def sections_of_frames(gt: Trajectory, route: str, duration: float, seed: int) -> np.ndarray:
-    """The section kind of each frame (scan pair), by its end point's distance travelled."""
+def section_kinds(dist: np.ndarray, route: str, duration: float, seed: int) -> np.ndarray:
+    """The section kind (campus, link, tunnel, wall) at each distance travelled (m)."""
     scene = build_route(route, duration_s=duration, seed=seed)
     starts = np.array([s for s, _ in scene.sections])
     kinds = [k for _, k in scene.sections]
-    dist = path_distances(gt.poses)[1:]
     return np.array([kinds[i] for i in np.searchsorted(starts, dist, side="right") - 1])
+
+
+def sections_of_frames(gt: Trajectory, route: str, duration: float, seed: int) -> np.ndarray:
+    """The section kind of each frame (scan pair), by its end point's distance travelled."""
+    return section_kinds(path_distances(gt.poses)[1:], route, duration, seed)
 
 
 def main() -> None:
