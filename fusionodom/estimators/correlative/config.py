@@ -80,7 +80,8 @@ class CorrelativeConfig:
             peaks uses the matcher's ``temperature``); fitted to t_x NEES in [0.5, 2]
             on the campus and car-park sections of a simulated training log (mixed
             route, seed 11; ``benchmarks/fit_covariance_temperature.py``,
-            ``docs/results.md``).
+            ``docs/results.md``): 0.002 for the default matcher (one-scan lookahead
+            de-skew, median background).
     """
 
     mode: str = "full-scan"
@@ -94,7 +95,7 @@ class CorrelativeConfig:
     subpixel: SubpixelSettings = SubpixelSettings()
     conditioning: ConditioningSettings = ConditioningSettings()
     deskew: DeskewSettings = DeskewSettings()
-    covariance_temperature: float = 0.003
+    covariance_temperature: float = 0.002
 
     def __post_init__(self) -> None:
         check_positive("correlative option covariance_temperature", self.covariance_temperature)
