@@ -121,7 +121,7 @@ def test_volume_support_orientation():
     )
     v = r.volume[0].numpy()
     i, j = np.unravel_index(v.argmax(), v.shape)
-    s = r.support.numpy()
+    s = r.translation.support.numpy()
     assert (s[i], s[j]) == pytest.approx((2.0, -1.0), abs=RES / 2)
     assert v.max() <= 1.0 + 1e-6
 
@@ -137,7 +137,7 @@ def test_batched_equals_unbatched():
         single = match_images(a[k], b[k], s)
         torch.testing.assert_close(batched.pose[k], single.pose[0], rtol=1e-5, atol=1e-5)
         torch.testing.assert_close(batched.volume[k], single.volume[0], rtol=1e-5, atol=1e-5)
-        torch.testing.assert_close(batched.translation_cov[k], single.translation_cov[0])
+        torch.testing.assert_close(batched.translation.cov[k], single.translation.cov[0])
 
 
 def test_gradcheck_wrt_both_images():
@@ -149,7 +149,7 @@ def test_gradcheck_wrt_both_images():
 
     def f(x, y):
         r = match_images(x, y, s)
-        return r.pose, r.soft_translation, r.volume, r.rotation_scores
+        return r.pose, r.translation.soft_t, r.volume, r.rotation.scores
 
     # fast_mode checks random projections of the Jacobian (cheap, still a full test of
     # the analytic gradient against finite differences).

@@ -92,7 +92,7 @@ def _whole_profiles(fp: ScanFeatures, fc: ScanFeatures, res: Any) -> dict[str, S
     norm = rotated.pow(2).sum((-1, -2)).sqrt()
     vol = translation_volume(fp.spectrum[:1], fp.norm[:1], spec, norm, fs, k)[0]
     vol = vol.double().cpu().numpy()
-    step = float(res.support[1] - res.support[0])
+    step = float(res.translation.support[1] - res.translation.support[0])
     support = (np.arange(2 * k + 1) - k) * step
     return {
         "cx": ScoreGrid1D(support, vol.max(axis=1)),
@@ -401,7 +401,7 @@ class CorrelativeEstimator:
     ) -> Estimate:
         cfg = self.config
         pose = res.pose[0].double().cpu().numpy()
-        support = res.support.double().cpu().numpy()
+        support = res.translation.support.double().cpu().numpy()
         vol = res.volume[0].double().cpu().numpy()
         cov = np.zeros((3, 3))
         cov[:2, :2] = translation_covariance(
@@ -409,8 +409,8 @@ class CorrelativeEstimator:
         )
         cov[2, 2] = float(res.theta_var[0])
         # Rotation scores over s ∈ [0, π) as a grid on the branch of the chosen θ.
-        scores = res.rotation_scores[0].double().cpu().numpy()
-        s = np.arange(scores.size) * res.rotation_step
+        scores = res.rotation.scores[0].double().cpu().numpy()
+        s = np.arange(scores.size) * res.rotation.step
         theta = pose[2]
         th = theta + (np.mod(s - theta + np.pi / 2, np.pi) - np.pi / 2)
         order = np.argsort(th)
@@ -424,15 +424,15 @@ class CorrelativeEstimator:
         bp = res.branch_peaks[0].double().cpu().numpy()
         info = {
             "mode": cfg.mode,
-            "peak": float(res.peak[0]),
-            "sharpness": float(res.sharpness[0]),
-            "rotation_peak": float(res.rotation_peak[0]),
+            "peak": float(res.translation.peak[0]),
+            "sharpness": float(res.translation.sharpness[0]),
+            "rotation_peak": float(res.rotation.peak[0]),
             "flipped": bool(res.flipped[0]),
             "other_branch_peak": float(bp[1 - int(res.flipped[0])])
             if bp.size > 1
             else float("nan"),
-            "soft_tx": float(res.soft_translation[0, 0]),
-            "soft_ty": float(res.soft_translation[0, 1]),
+            "soft_tx": float(res.translation.soft_t[0, 0]),
+            "soft_ty": float(res.translation.soft_t[0, 1]),
             "resolution_m": cfg.resolution_m,
             **extra,
         }

@@ -39,7 +39,11 @@ from fusionodom.estimators.correlative.subpixel import (
     refine_rotation_peak,
     refine_translation_peak,
 )
-from fusionodom.estimators.correlative.translation import estimate_translation, translation_volume
+from fusionodom.estimators.correlative.translation import (
+    TranslationResult,
+    estimate_translation,
+    translation_volume,
+)
 from fusionodom.estimators.correlative.warp import rotate_images
 from fusionodom.estimators.correlative.window import prepare_images
 
@@ -181,39 +185,38 @@ class MatchResult:
     Poses follow ``docs/conventions.md``: the current scan in the previous scan's
     frame, x forward, y right, θ clockwise seen from above (m, rad).
 
+    The translation and rotation searches behind the pose are kept whole
+    (:class:`TranslationResult`, :class:`RotationResult`) rather than copied field by
+    field.
+
     Attributes:
-        pose: ``(B, 3)`` refined ``(t_x, t_y, θ)``.
+        pose: ``(B, 3)`` refined ``(t_x, t_y, θ)``: ``translation.t`` and θ on the
+            chosen 180° branch.
         soft_pose: ``(B, 3)`` soft-argmax ``(t_x, t_y, θ)``: the translation is
-            ``soft_translation``, θ the expectation of ``softmax(c / τ_θ)`` on the circle
-            about its arg-max (on the chosen 180° branch). Differentiable in every score.
-        soft_translation: ``(B, 2)`` expectation of ``softmax(C_xy / τ)`` (m), a smooth
-            alternative to the refined peak for training.
-        translation_cov: ``(B, 2, 2)`` (m²) from the spread of ``softmax(C_xy / τ)``.
+            ``translation.soft_t`` (the expectation of ``softmax(C_xy / τ)``, a smooth
+            alternative to the refined peak for training), θ the expectation of
+            ``softmax(c / τ_θ)`` on the circle about its arg-max (on the chosen 180°
+            branch). Differentiable in every score.
         theta_var: ``(B,)`` (rad²) from the spread of ``softmax(c / τ_θ)``.
         volume: ``(B, 2K+1, 2K+1)`` ``C_xy`` of the chosen branch; rows ``t_x``, columns
-            ``t_y``, both ``support`` (ascending).
-        support: ``(2K+1,)`` shift values (m).
-        rotation_scores: ``(B, n_angles)`` ``c(s)``, ``s = j·step`` in ``[0, π)``.
-        rotation_step: grid step (rad).
-        rotation_peak: ``(B,)`` max of ``c``.
-        peak: ``(B,)`` max of ``C_xy``.
-        sharpness: ``(B,)`` max of the standardised ``C_xy``.
+            ``t_y``, both ``translation.support`` (ascending).
+        translation: the translation search on the chosen branch: refined and soft
+            peak, ``(B, 2, 2)`` covariance (m²) from the spread of
+            ``softmax(C_xy / τ)``, ``peak`` (max of ``C_xy``), ``sharpness`` (max of
+            the standardised ``C_xy``), ``support`` (``(2K+1,)`` shift values, m).
+        rotation: the rotation search: ``scores`` ``(B, n_angles)`` ``c(s)``,
+            ``s = j·step`` in ``[0, π)``, the grid ``step`` (rad), ``peak`` (max of
+            ``c``); its ``theta`` is modulo π, before the 180° test.
         branch_peaks: ``(B, 2)`` the ``C_xy`` peak for θ and θ + π (``(B, 1)`` without the test).
         flipped: ``(B,)`` bool, whether θ + π won.
     """
 
     pose: Tensor
     soft_pose: Tensor
-    soft_translation: Tensor
-    translation_cov: Tensor
     theta_var: Tensor
     volume: Tensor
-    support: Tensor
-    rotation_scores: Tensor
-    rotation_step: float
-    rotation_peak: Tensor
-    peak: Tensor
-    sharpness: Tensor
+    translation: TranslationResult
+    rotation: RotationResult
     branch_peaks: Tensor
     flipped: Tensor
 
@@ -332,16 +335,10 @@ def match_features(prev: ScanFeatures, cur: ScanFeatures, settings: MatcherSetti
     return MatchResult(
         pose=pose,
         soft_pose=soft_pose,
-        soft_translation=tr.soft_t,
-        translation_cov=tr.cov,
         theta_var=theta_var,
         volume=volume,
-        support=tr.support,
-        rotation_scores=rot.scores,
-        rotation_step=rot.step,
-        rotation_peak=rot.peak,
-        peak=tr.peak,
-        sharpness=tr.sharpness,
+        translation=tr,
+        rotation=rot,
         branch_peaks=branch_peaks,
         flipped=choice > 0,
     )
