@@ -70,51 +70,65 @@ class ClutterZone:
 
 
 @dataclass(frozen=True, eq=False)
+class _Discs:
+    """Bounding discs of a set of items (segments, foliage edges or leaf triangles).
+
+    Attributes:
+        centre: ``(M, 2)`` disc centres (m).
+        half: ``(M,)`` disc radii (m): how far the item reaches from its centre.
+    """
+
+    centre: NDArray[np.float64]
+    half: NDArray[np.float64]
+
+    @classmethod
+    def of_segments(cls, p0: NDArray[np.float64], p1: NDArray[np.float64]) -> _Discs:
+        """Mid-points and half lengths of segments ``p0 → p1``."""
+        half = 0.5 * np.hypot(*(p1 - p0).T) if p0.shape[0] else np.zeros(0)
+        return cls(centre=0.5 * (p0 + p1), half=half)
+
+    @classmethod
+    def of_triangles(cls, tri: NDArray[np.float64]) -> _Discs:
+        """Centroids of ``(T, 3, 2)`` triangles and the distance to their farthest corner."""
+        mid = tri.mean(axis=1)
+        half = np.max(
+            np.hypot(tri[:, :, 0] - mid[:, None, 0], tri[:, :, 1] - mid[:, None, 1]),
+            axis=1,
+            initial=0.0,
+        )
+        return cls(centre=mid, half=half)
+
+    def near(self, c: ArrayLike, radius: float) -> NDArray[np.intp]:
+        """Indices of the items that may reach the disc of ``radius`` about ``c``."""
+        if self.half.size == 0:
+            return np.zeros(0, np.intp)
+        q = np.asarray(c, dtype=np.float64)[:2]
+        d = np.hypot(self.centre[:, 0] - q[0], self.centre[:, 1] - q[1])
+        return np.flatnonzero(d <= radius + self.half)
+
+
+@dataclass(frozen=True, eq=False)
 class _RangeIndex:
     """What :class:`World` precomputes for its range queries.
 
     Attributes:
         tile_keys: sorted keys of the tiles that hold scatterers.
         tile_start: ``(K + 1,)`` first scatterer of each tile (and the total count).
-        seg_centre: ``(M, 2)`` mid-points of the opaque segments (m).
-        seg_half: ``(M,)`` their half lengths (m).
-        fol_centre: ``(E, 2)`` mid-points of the foliage edges (m).
-        fol_half: ``(E,)`` their half lengths (m).
-        leaf_centre: ``(T, 2)`` centroids of the leaf triangles (m).
-        leaf_half: ``(T,)`` distance from each centroid to its farthest corner (m).
+        segments: bounding discs of the opaque segments.
+        foliage: bounding discs of the foliage edges.
+        leaves: bounding discs of the leaf triangles.
     """
 
     tile_keys: NDArray[np.int64]
     tile_start: NDArray[np.int64]
-    seg_centre: NDArray[np.float64]
-    seg_half: NDArray[np.float64]
-    fol_centre: NDArray[np.float64]
-    fol_half: NDArray[np.float64]
-    leaf_centre: NDArray[np.float64]
-    leaf_half: NDArray[np.float64]
+    segments: _Discs
+    foliage: _Discs
+    leaves: _Discs
 
 
 def _tile_key(ix: NDArray[np.int64], iy: NDArray[np.int64]) -> NDArray[np.int64]:
     """One int64 per tile (x and y tile indices within ±2²⁰ tiles)."""
     return (ix + (1 << 20)) * (1 << 21) + (iy + (1 << 20))
-
-
-def _centres_and_halves(
-    p0: NDArray[np.float64], p1: NDArray[np.float64]
-) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-    """Mid-points and half lengths of segments ``p0 → p1``."""
-    half = 0.5 * np.hypot(*(p1 - p0).T) if p0.shape[0] else np.zeros(0)
-    return 0.5 * (p0 + p1), half
-
-
-def _within(
-    centre: NDArray[np.float64], half: NDArray[np.float64], c: ArrayLike, radius: float
-) -> NDArray[np.intp]:
-    """Indices of items (bounding discs ``centre``, ``half``) that may reach the disc."""
-    if half.size == 0:
-        return np.zeros(0, np.intp)
-    q = np.asarray(c, dtype=np.float64)[:2]
-    return np.flatnonzero(np.hypot(centre[:, 0] - q[0], centre[:, 1] - q[1]) <= radius + half)
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,15 +172,7 @@ class World:
         order = np.argsort(tid, kind="stable")
         tid = tid[order]
         keys, start = np.unique(tid, return_index=True)
-        seg_c, seg_h = _centres_and_halves(self.segments.p0, self.segments.p1)
-        fol_c, fol_h = _centres_and_halves(self.foliage.p0, self.foliage.p1)
         tri = self.leaves.triangles if self.leaves is not None else np.zeros((0, 3, 2))
-        mid = tri.mean(axis=1)
-        leaf_h = np.max(
-            np.hypot(tri[:, :, 0] - mid[:, None, 0], tri[:, :, 1] - mid[:, None, 1]),
-            axis=1,
-            initial=0.0,
-        )
         object.__setattr__(self, "scatterers", self.scatterers.take(order))
         object.__setattr__(
             self,
@@ -174,12 +180,9 @@ class World:
             _RangeIndex(
                 tile_keys=keys.astype(np.int64),
                 tile_start=np.concatenate([start, [tid.size]]).astype(np.int64),
-                seg_centre=seg_c,
-                seg_half=seg_h,
-                fol_centre=fol_c,
-                fol_half=fol_h,
-                leaf_centre=mid,
-                leaf_half=leaf_h,
+                segments=_Discs.of_segments(self.segments.p0, self.segments.p1),
+                foliage=_Discs.of_segments(self.foliage.p0, self.foliage.p1),
+                leaves=_Discs.of_triangles(tri),
             ),
         )
 
@@ -210,15 +213,15 @@ class World:
 
     def segments_near(self, centre: ArrayLike, radius: float) -> NDArray[np.intp]:
         """Indices of opaque segments that may come within ``radius`` of ``centre``."""
-        return _within(self._index.seg_centre, self._index.seg_half, centre, radius)
+        return self._index.segments.near(centre, radius)
 
     def leaves_near(self, centre: ArrayLike, radius: float) -> NDArray[np.intp]:
         """Indices of leaf triangles that may come within ``radius`` of ``centre``."""
-        return _within(self._index.leaf_centre, self._index.leaf_half, centre, radius)
+        return self._index.leaves.near(centre, radius)
 
     def foliage_near(self, centre: ArrayLike, radius: float) -> NDArray[np.intp]:
         """Indices of foliage edges that may come within ``radius`` of ``centre``."""
-        return _within(self._index.fol_centre, self._index.fol_half, centre, radius)
+        return self._index.foliage.near(centre, radius)
 
 
 @dataclass(frozen=True, eq=False)
