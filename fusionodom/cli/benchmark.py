@@ -54,22 +54,34 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="your own validation logs (other drives than the test logs); default: none")
     p.add_argument("--logs-test", nargs="+", default=(), metavar="DIR",
                    help="your own test logs (never trained or tuned on); default: none, simulated")
-    s = p.add_argument_group("simulated splits (per seed; default: the profile's)")
-    s.add_argument("--train-log-minutes", type=float, default=None, metavar="MIN",
-                   help="minutes of training logs (default: cpu 4, paper 10)")
-    s.add_argument("--val-log-minutes", type=float, default=None, metavar="MIN",
-                   help="minutes of validation logs (default: cpu 1, paper 2)")
-    s.add_argument("--test-log-minutes", type=float, default=None, metavar="MIN",
-                   help="minutes of test logs (default: cpu 2, paper 3)")
-    s.add_argument("--log-seconds", type=float, default=None, metavar="S",
-                   help="length of every simulated log (default: cpu 60/30/40 s for "
-                   "train/val/test, paper 75/75/90 s)")
+    _add_split_options(p)
     p.add_argument("--dry-run", action="store_true",
                    help="print the tasks (and which are done in DIR already), run nothing")
     add_sensor_arguments(p)
     add_step_option(p)
     add_progress_option(p)
     p.set_defaults(func=_run)
+
+
+#: The simulated splits, with the word their option's help uses.
+_SPLIT_WORDS = {"train": "training", "val": "validation", "test": "test"}
+
+
+def _add_split_options(p: argparse.ArgumentParser) -> None:
+    """``--<split>-log-minutes`` and ``--log-seconds``, the defaults read from each profile."""
+    recipes = {name: benchmark_profile(name).recipe for name in PROFILES}
+    s = p.add_argument_group("simulated splits (per seed; default: the profile's)")
+    for split, word in _SPLIT_WORDS.items():
+        defaults = ", ".join(f"{n} {getattr(r, split).minutes:g}" for n, r in recipes.items())
+        s.add_argument(f"--{split}-log-minutes", type=float, default=None, metavar="MIN",
+                       help=f"minutes of {word} logs (default: {defaults})")
+    seconds = [
+        f"{n} " + "/".join(f"{getattr(r, split).log_seconds:g}" for split in _SPLIT_WORDS) + " s"
+        for n, r in recipes.items()
+    ]
+    seconds[0] += " for " + "/".join(_SPLIT_WORDS)
+    s.add_argument("--log-seconds", type=float, default=None, metavar="S",
+                   help=f"length of every simulated log (default: {', '.join(seconds)})")
 
 
 def _config(args: argparse.Namespace):
@@ -80,10 +92,7 @@ def _config(args: argparse.Namespace):
     changes = {}
     base = benchmark_profile(args.profile)
     recipe = base.recipe
-    split_changes = {
-        "train": args.train_log_minutes, "val": args.val_log_minutes,
-        "test": args.test_log_minutes,
-    }
+    split_changes = {name: getattr(args, f"{name}_log_minutes") for name in _SPLIT_WORDS}
     new = {}
     for name, minutes in split_changes.items():
         spec = getattr(recipe, name)
