@@ -130,6 +130,7 @@ def _train(params: Mapping[str, Any], deps: Mapping, workdir: Path) -> dict[str,
         "checkpoint": str(Path(result.best).relative_to(workdir)),
         "epochs": int(result.epochs),
         "last_epoch": last,
+        "calibration": result.calibration,
         "history": [
             {k: v for k, v in h.items() if k != "step_losses"} for h in result.history
         ],

@@ -131,6 +131,8 @@ def _train(args: argparse.Namespace) -> int:
     )
     h = result.history[-1] if result.history else {}
     summary = {k: v for k, v in h.items() if k != "step_losses"}
+    if result.calibration is not None:
+        summary["calibration"] = result.calibration
     print(json.dumps(summary, indent=2))
     print(f"best checkpoint: {result.best}; latest state: {last_path(out)}")
     return 0

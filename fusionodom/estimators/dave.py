@@ -13,13 +13,21 @@ soft-argmax mean of its bins), and integrated over the pair's interval:
 
     t = Δt · [(1 − λ) v_{k−1} + λ v_k],   var = Δt² [(1 − λ)² σ²_{k−1}/P² + λ² σ²_k/P²],
 
-with σ² the variance of the bin distribution (``softmax`` of the logits) and λ the
+with σ² the calibrated variance of the bin distribution and λ the
 interpolation weight (≈ 0 at a steady 4 Hz: the pair's interval *is* scan k−1's
 sweep). θ follows the same rule. The grids ``"tx"``, ``"ty"``, ``"theta"`` are the
 log-probabilities of the two scans' bin distributions, rescaled to the pair's
 interval and resampled onto the network's supports, combined with weights
 ``(1 − λ, λ)``: at λ = 0 they are scan k−1's logits exactly, which is what the
 ``softmax`` fuser reads as DAVE-NN's ``l_x`` in the paper.
+
+Calibration (:mod:`.learned.calibration`, fitted on the validation logs after
+training and stored in the checkpoint): the grids are the log-probabilities of
+``softmax(logits / T)``; each scan's mean is the network's soft-argmax at ``T = 1`` (the
+output training fitted) and its variance ``var_scale · v + var_floor`` (``v`` the
+spread of the network's own distribution). A checkpoint without a calibration uses the
+raw distribution and warns. The default ``softmax`` fuser standardises the grids, so
+the temperature does not change its weights (standardising removes the factor 1/T).
 
 A scan without up/down modulation cannot be served and raises
 :class:`~fusionodom.errors.EstimatorError` with the reason.
@@ -42,8 +50,8 @@ from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.doppler import VelocityFit, integrate_interval
 from fusionodom.estimators.learned import (
     AXES,
-    dave_from_checkpoint,
     dave_input,
+    load_dave,
     resolve_device,
 )
 from fusionodom.estimators.scan_cache import ScanCache
@@ -95,9 +103,11 @@ class ScanMotion:
     """DAVE-NN's reading of one scan: its motion over its own sweep.
 
     Attributes:
-        logits: ``(3, bins)`` logits of ``t_x`` (m), ``t_y`` (m), ``θ`` (rad).
-        mean: ``(3,)`` soft-argmax means over the sweep.
-        var: ``(3,)`` variances of the bin distributions (+ bin²/12).
+        logits: ``(3, bins)`` logits of ``t_x`` (m), ``t_y`` (m), ``θ`` (rad), divided by
+            the calibration's temperatures.
+        mean: ``(3,)`` soft-argmax means over the sweep (network output, ``T = 1``).
+        var: ``(3,)`` calibrated variances (from the bin distributions' spreads
+            + bin²/12).
         mid_us: mid-sweep time (µs), where the rate ``mean / period`` is attributed.
         period_us: the sweep period ``P`` (µs).
     """
@@ -131,7 +141,7 @@ class DaveEstimator:
     def __init__(self, *, config: DaveConfig | None = None, **overrides: Any) -> None:
         self.config = resolve_config(DaveConfig, config, overrides, "dave estimator")
         self.device = resolve_device(self.config.device)
-        net, self.input_config = dave_from_checkpoint(self.config.checkpoint)
+        net, self.input_config, self.calibration = load_dave(self.config.checkpoint)
         self.net = net.to(self.device).eval()
         self.supports = net.config.supports().double().numpy()
         self._cache: ScanCache[ScanMotion] = ScanCache(self.config.cache_size)
@@ -145,10 +155,11 @@ class DaveEstimator:
         with torch.inference_mode():
             logits = self.net(x)[0].double().cpu().numpy()
         mv = [grid_moments(self.supports[i], logits[i]) for i in range(len(AXES))]
+        cal = [self.calibration.axis(i) for i in range(len(AXES))]
         return ScanMotion(
-            logits=logits,
+            logits=logits / np.array([c.temperature for c in cal])[:, None],
             mean=np.array([m for m, _ in mv]),
-            var=np.array([v for _, v in mv]),
+            var=np.array([c.variance(v) for c, (_, v) in zip(cal, mv, strict=True)]),
             mid_us=float(np.mean(scan.timestamps)),
             period_us=sweep_period_us(scan),
         )
@@ -207,6 +218,7 @@ class DaveEstimator:
             "dt_s": dt * 1e-6,
             "input": self.input_config.kind,
             "checkpoint": self.config.checkpoint,
+            "calibration": self.calibration.describe(),
             "theta": "from the network's θ head; Doppler does not observe rotation (paper, "
             f"Sec. V-D); variance: {self.config.rotation}",
         }

@@ -4,9 +4,11 @@
 - :mod:`.datasets`: torch ``Dataset``s over radar logs, physics-true augmentation;
 - :mod:`.tasks`: DAVE-NN and the mask G (trained through the matcher);
 - :mod:`.loop`: one loop for CPU, GPU (AMP) and ``torchrun`` (DDP);
+- :mod:`.calibrate`: DAVE-NN's distributions calibrated on the validation logs;
 - :mod:`.simdata`: randomised simulated training logs.
 """
 
+from fusionodom.train.calibrate import calibrate_checkpoint
 from fusionodom.train.config import (
     PROFILES,
     TASKS,
@@ -21,6 +23,7 @@ from fusionodom.train.loop import FitResult, fit, last_path
 __all__ = [
     "PROFILES",
     "TASKS",
+    "calibrate_checkpoint",
     "DaveScanDataset",
     "DaveTrainConfig",
     "FitResult",

@@ -49,6 +49,8 @@ __all__ = ["PROFILES", "TASKS", "OptimConfig", "DaveTrainConfig", "MaskTrainConf
 
 PROFILES = ("paper", "cpu")
 TASKS = ("dave", "mask")
+#: Choices of :attr:`DaveTrainConfig.calibration`.
+CALIBRATIONS = ("validation", "none")
 
 #: Fields that may change between a run and its ``--resume`` without changing the model.
 RESUMABLE = ("epochs", "num_workers", "device", "amp", "cache_samples")
@@ -108,12 +110,17 @@ class DaveTrainConfig:
         input: the input form.
         optim: the fitting.
         rotation_weight: weight of the θ L1 term.
+        calibration: ``"validation"`` (default): after training, fit the calibration of
+            the best checkpoint's distributions on the validation logs and store it in
+            the checkpoint (:mod:`fusionodom.estimators.learned.calibration`);
+            ``"none"``: leave them raw (the estimator then warns).
     """
 
     net: DaveNetConfig = field(default_factory=DaveNetConfig)
     input: DaveInputConfig = field(default_factory=DaveInputConfig)
     optim: OptimConfig = field(default_factory=OptimConfig)
     rotation_weight: float = 1.0
+    calibration: str = "validation"
 
     def __post_init__(self) -> None:
         if self.input.channels != self.net.in_chans:
@@ -122,6 +129,7 @@ class DaveTrainConfig:
             )
         if not self.rotation_weight >= 0:
             raise ConfigError(f"rotation_weight must be >= 0, got {self.rotation_weight}")
+        check_choice("DAVE-NN calibration", self.calibration, CALIBRATIONS)
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -15,6 +15,12 @@ weights, the optimiser and scaler states, the epoch, the history, the full confi
 the package version, and torch's RNG state, so a resumed run continues the same loss
 curve exactly (on the CPU, where the kernels are deterministic).
 
+DAVE-NN (config ``calibration="validation"``, the default) is then calibrated: rank 0
+fits its distributions' temperature and variance on the validation logs
+(:func:`~fusionodom.train.calibrate.calibrate_checkpoint`) and writes the result into
+``OUT`` (``calibration``; ``OUT.last.pt`` stays the raw training state a ``--resume``
+continues, and a resumed run calibrates again at its end).
+
 ``max_minutes`` ends the run early: the current epoch stops after the step that
 crosses the limit, is validated and saved like any other (marked ``partial``).
 """
@@ -46,6 +52,7 @@ from fusionodom.estimators.learned.checkpoint import (
     save_checkpoint,
 )
 from fusionodom.estimators.learned.device import resolve_device
+from fusionodom.train.calibrate import calibrate_checkpoint
 from fusionodom.train.config import RESUMABLE, DaveTrainConfig, MaskTrainConfig
 from fusionodom.train.curves import plot_loss_curves
 from fusionodom.train.datasets import EpochKeys, ShardSampler
@@ -68,6 +75,9 @@ class FitResult:
             ``partial``, and ``step_losses``.
         epochs: epochs completed in total (including resumed ones).
         model: the trained network in this process (DAVE-NN, or G), on its device.
+        calibration: DAVE-NN's fitted calibration as stored in ``best`` (per head the
+            temperature, variance scale and floor, and the validation statistics before
+            and after); ``None`` for G, with ``calibration="none"``, and on ranks > 0.
     """
 
     best: Path
@@ -75,6 +85,7 @@ class FitResult:
     history: list[dict[str, Any]]
     epochs: int
     model: nn.Module
+    calibration: dict[str, Any] | None = None
 
 
 def last_path(out: str | Path) -> Path:
@@ -108,6 +119,9 @@ def _check_resume(ck: dict[str, Any], config: Any, kind: str, path: Path) -> Non
     for d in (stored, given):
         for key in RESUMABLE:
             d.get("optim", {}).pop(key, None)
+        # Calibration runs after training and does not change the weights (checkpoints
+        # from before the option have no such field).
+        d.pop("calibration", None)
     diff = config_differences(stored, given)
     if diff:
         raise ConfigError(
@@ -277,10 +291,24 @@ def fit(
             log.info(msg)
         if stop:
             break
+    calibration = None
+    if rank == 0 and history and getattr(config, "calibration", "none") == "validation":
+        # The validation loader's workers hold the decoded scans; with several processes
+        # it holds only this rank's shard, so the logs are read again.
+        cal = calibrate_checkpoint(
+            out, val_logs, device=device, batches=val_loader if world == 1 else None,
+            batch_size=opt_cfg.batch_size,
+        )
+        calibration = cal.to_plain()
+        msg = f"{task.kind} calibration (validation logs): {cal.describe()}"
+        if progress:
+            tqdm.write(msg)
+        log.info(msg)
     if world > 1:
         dist.barrier()
     return FitResult(
-        best=out, last=last, history=history, epochs=len(history), model=task.saved(model)
+        best=out, last=last, history=history, epochs=len(history), model=task.saved(model),
+        calibration=calibration,
     )
 
 

@@ -5,6 +5,11 @@ option of :mod:`fusionodom.estimators.correlative`; their training lives in
 :mod:`fusionodom.train`.
 """
 
+from fusionodom.estimators.learned.calibration import (
+    AxisCalibration,
+    DaveCalibration,
+    fit_dave_calibration,
+)
 from fusionodom.estimators.learned.checkpoint import (
     load_checkpoint,
     load_weights,
@@ -16,12 +21,15 @@ from fusionodom.estimators.learned.dave_net import (
     DaveNet,
     DaveNetConfig,
     dave_from_checkpoint,
+    load_dave,
 )
 from fusionodom.estimators.learned.device import DEVICES, resolve_device
 from fusionodom.estimators.learned.mask_net import MaskNet, MaskNetConfig, mask_from_checkpoint
 
 __all__ = [
     "AXES",
+    "AxisCalibration",
+    "DaveCalibration",
     "DAVE_INPUTS",
     "DEVICES",
     "DaveInputConfig",
@@ -31,6 +39,8 @@ __all__ = [
     "MaskNetConfig",
     "dave_from_checkpoint",
     "dave_input",
+    "fit_dave_calibration",
+    "load_dave",
     "load_checkpoint",
     "mask_from_checkpoint",
     "load_weights",

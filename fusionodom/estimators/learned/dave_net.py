@@ -10,6 +10,7 @@ the bin centres, trained with L1 on that mean (no classification loss).
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,13 +19,15 @@ from torch import Tensor, nn
 
 from fusionodom.errors import ConfigError, check_choice
 from fusionodom.estimators.learned.backbone import NORMS, pooled_backbone
+from fusionodom.estimators.learned.calibration import AXES, DaveCalibration
 from fusionodom.estimators.learned.checkpoint import load_checkpoint, load_weights
 from fusionodom.estimators.learned.dave_input import DaveInputConfig
 
-__all__ = ["DaveNetConfig", "DaveNet", "AXES", "dave_from_checkpoint"]
+__all__ = [
+    "AXES", "DaveNetConfig", "DaveNet", "dave_from_checkpoint", "dave_from_data", "load_dave",
+]
 
-#: The three heads, in output order.
-AXES = ("tx", "ty", "theta")
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -119,18 +122,53 @@ def dave_from_checkpoint(path: str | Path) -> tuple[DaveNet, DaveInputConfig]:
     Raises:
         ConfigError: not a DAVE-NN checkpoint, or weights that do not fit its architecture.
     """
-    ck = load_checkpoint(path, "dave")
+    net, inp, _ = load_dave(path)
+    return net, inp
+
+
+def dave_from_data(ck: dict, where: str) -> tuple[DaveNet, DaveInputConfig]:
+    """The DAVE-NN (eval mode, weights loaded) and input config of a loaded checkpoint.
+
+    Raises:
+        ConfigError: a model config that is not DAVE-NN's, or weights that do not fit.
+    """
     try:
         net = DaveNet(DaveNetConfig(**ck["model"]["net"]))
         inp = DaveInputConfig(**ck["model"]["input"])
     except (KeyError, TypeError) as exc:
         raise ConfigError(
-            f"{path}: the checkpoint's model config is not DAVE-NN's ({exc})"
+            f"{where}: the checkpoint's model config is not DAVE-NN's ({exc})"
         ) from exc
     if inp.channels != net.config.in_chans:
         raise ConfigError(
-            f"{path}: input {inp.kind!r} has {inp.channels} channels but the network takes "
+            f"{where}: input {inp.kind!r} has {inp.channels} channels but the network takes "
             f"{net.config.in_chans}"
         )
-    load_weights(net, ck["state_dict"], str(path))
+    load_weights(net, ck["state_dict"], where)
     return net.eval(), inp
+
+
+def load_dave(path: str | Path) -> tuple[DaveNet, DaveInputConfig, DaveCalibration]:
+    """:func:`dave_from_checkpoint` and the checkpoint's calibration.
+
+    A checkpoint written before calibration existed gives the identity (the network's
+    raw distributions) and logs a ``WARNING:`` line.
+
+    Raises:
+        ConfigError: not a DAVE-NN checkpoint, weights that do not fit its architecture,
+            or an unreadable calibration.
+    """
+    ck = load_checkpoint(path, "dave")
+    net, inp = dave_from_data(ck, str(path))
+    stored = ck.get("calibration")
+    if stored is None:
+        log.warning(
+            "WARNING: dave checkpoint %s is uncalibrated (written before the validation "
+            "calibration existed): its covariances are the network's raw bin spreads, "
+            "over-confident where it fails; retrain it, or calibrate it with "
+            "fusionodom.train.calibrate_checkpoint", path,
+        )
+        calibration = DaveCalibration()
+    else:
+        calibration = DaveCalibration.from_plain(stored, str(path))
+    return net.eval(), inp, calibration
