@@ -4,8 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import torch
+
 from fusionodom.estimators.correlative import MatcherSettings
-from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
+from fusionodom.estimators.learned import (
+    DaveInputConfig,
+    DaveNet,
+    DaveNetConfig,
+    MaskNetConfig,
+    save_checkpoint,
+)
+from fusionodom.estimators.learned.checkpoint import as_plain
 from fusionodom.sim import SensorConfig, write_log
 from fusionodom.train import DaveTrainConfig, MaskTrainConfig, OptimConfig
 
@@ -42,3 +51,13 @@ def tiny_mask(**optim) -> MaskTrainConfig:
         matcher=MatcherSettings(max_translation_m=6.0, n_angles=90),
         optim=tiny_optim(**optim),
     )
+
+
+def save_random_dave(path: Path, cfg: DaveTrainConfig, seed: int = 0) -> DaveNet:
+    """An untrained DAVE-NN of ``cfg`` saved as a checkpoint without a calibration."""
+    torch.manual_seed(seed)
+    net = DaveNet(cfg.net)
+    save_checkpoint(path, {"kind": "dave", "model": {"net": as_plain(cfg.net),
+                                                      "input": as_plain(cfg.input)},
+                           "state_dict": net.state_dict(), "train": as_plain(cfg)})
+    return net.eval()

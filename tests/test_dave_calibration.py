@@ -7,14 +7,14 @@ import logging
 import numpy as np
 import pytest
 import torch
-from learned_fixtures import tiny_dave, tiny_log
+from learned_fixtures import save_random_dave, tiny_dave, tiny_log
 from scipy.optimize import minimize
 
 import fusionodom
 from fusionodom.core import softmax
 from fusionodom.errors import ConfigError
 from fusionodom.estimators.dave import sweep_period_us
-from fusionodom.estimators.learned import DaveNet, load_dave, save_checkpoint
+from fusionodom.estimators.learned import load_dave
 from fusionodom.estimators.learned.calibration import (
     AxisCalibration,
     DaveCalibration,
@@ -23,7 +23,6 @@ from fusionodom.estimators.learned.calibration import (
     fit_temperature,
     fit_variance,
 )
-from fusionodom.estimators.learned.checkpoint import as_plain
 from fusionodom.fusers.softmax import confidence
 from fusionodom.io import RadarLog
 from fusionodom.train import calibrate_checkpoint, fit
@@ -36,12 +35,7 @@ def logs(tmp_path_factory):
 
 
 def _save_random(path, cfg, seed=0):
-    torch.manual_seed(seed)
-    net = DaveNet(cfg.net)
-    save_checkpoint(path, {"kind": "dave", "model": {"net": as_plain(cfg.net),
-                                                      "input": as_plain(cfg.input)},
-                           "state_dict": net.state_dict(), "train": as_plain(cfg),
-                           "logs": {"val": []}})
+    save_random_dave(path, cfg, seed)
     return path
 
 

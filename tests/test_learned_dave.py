@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 import torch
 from conftest import make_scan
+from learned_fixtures import save_random_dave as _save_random
 from learned_fixtures import tiny_dave, tiny_log
 
 import fusionodom
@@ -25,15 +26,6 @@ from fusionodom.train import DaveScanDataset, fit
 def logs(tmp_path_factory):
     root = tmp_path_factory.mktemp("dave_logs")
     return tiny_log(root / "train", seed=11), tiny_log(root / "val", seed=12)
-
-
-def _save_random(path, cfg, seed=0):
-    torch.manual_seed(seed)
-    net = DaveNet(cfg.net)
-    save_checkpoint(path, {"kind": "dave", "model": {"net": as_plain(cfg.net),
-                                                      "input": as_plain(cfg.input)},
-                           "state_dict": net.state_dict(), "train": as_plain(cfg)})
-    return net.eval()
 
 
 def test_ncc_front_end_finds_a_known_up_down_shift():
