@@ -59,3 +59,5 @@ def test_two_gloo_ranks_hold_identical_weights(tmp_path):
     assert len(moved) > len(w0) // 2
     ck = torch.load(tmp_path / "ddp.pt", weights_only=True)
     assert ck["history"][0]["val_samples"] == len(__import__("fusionodom").RadarLog(log)) - 1
+    # Rank 0 calibrated the best checkpoint on every validation scan (not its shard).
+    assert ck["calibration"]["report"]["samples"] == ck["history"][0]["val_samples"]
