@@ -25,6 +25,13 @@ the ego double-bounce ghosts (``SensorConfig(ghost_2r_max_range_m=0.01)``), for 
 comparison in ``docs/estimators.md``.
 ``--synthetic-turn`` measures steady turns on synthetic scenes (no simulator: known
 points and segments), against the same scenes driven straight.
+``--turn-poses`` (wall only) separates the U-turns' rotation from their viewpoint: each
+U-turn scan (|yaw rate| > 0.45 rad/s) is rendered as driven and again with the ego
+driving *straight* through the same mid-sweep pose at the same speed (same scene, same
+noise seed; no 2r ghosts with ``--no-ghost-2r``), and the same for every fourth steady
+straight scan with the ego put on an 8 m arc (the U-turns' curvature); it prints the
+mean v_x errors and their paired difference (what the rotation alone does), and the
+v_x error's share and the mean ``u − u_true`` of the accepted pairs per 15° azimuth bin.
 ``--point-targets`` measures the shift error of single point returns (Gaussian, 1–4 bins
 wide, on exponential noise) against the sub-bin fraction of the true shift.
 
@@ -32,6 +39,8 @@ wide, on exponential noise) against the sub-bin fraction of the true shift.
     python benchmarks/doppler_scale_bias.py --routes tunnel --residuals --point-targets
     python benchmarks/doppler_scale_bias.py --routes wall --duration 60 --seeds 21 22 23 24
     python benchmarks/doppler_scale_bias.py --routes wall --seed 21 --synthetic-turn
+    python benchmarks/doppler_scale_bias.py --routes wall --duration 60 --seeds 21 22 23 \
+        --no-ghost-2r --turn-poses
 """
 
 from __future__ import annotations
@@ -56,7 +65,8 @@ from fusionodom.estimators.doppler import (  # noqa: E402
 )
 from fusionodom.estimators.doppler.fit import fit_body_velocity  # noqa: E402
 from fusionodom.radar.zigzag import denoise_profiles_tensor, row_pair_shifts  # noqa: E402
-from fusionodom.sim import simulate_route  # noqa: E402
+from fusionodom.sim import build_route, simulate, simulate_route  # noqa: E402
+from fusionodom.sim.motion import RoadPath, SpeedProfile, VehicleMotion  # noqa: E402
 from fusionodom.sim.sensor import SensorConfig  # noqa: E402
 
 
@@ -243,6 +253,10 @@ def contributions(items: list, cfg: DopplerConfig, ghost_lags: bool = False) -> 
         ut = vx * a[:, 0] + vy * a[:, 1]
         c = 100.0 * h * (m.u - ut) / v[0]
         row = {
+            "deg": np.degrees(np.mod(m.azimuth, 2 * np.pi)),
+            "h_du": h * (m.u - ut),  # each measurement's share of v̂_x − v̄_x (m/s)
+            "du": m.u - ut,
+            "w": fit.weights,
             "reference": 100.0 * (float(h @ ut) - v[0]) / v[0],
             "total": float(c.sum()),
             "fit": float(fit.v[0]),
@@ -250,7 +264,7 @@ def contributions(items: list, cfg: DopplerConfig, ghost_lags: bool = False) -> 
         }
         prev = items[k - 1][1] if k > 0 else None
         nxt = items[k + 1][1] if k + 1 < len(items) else None
-        deg = np.degrees(np.mod(m.azimuth, 2 * np.pi))
+        deg = row["deg"]
         groups = {
             "phase": np.full(m.count, _phase(truth, prev, nxt, items[0][1].pose[2])),
             "sector": np.select(
@@ -350,6 +364,80 @@ def synthetic_turn(cfg: DopplerConfig, scenes: int = 30, speed: float = 4.0) -> 
         )
 
 
+def _scan_at(scene, sensor: SensorConfig, seed: int, k: int):
+    """Scan ``k`` of ``scene`` and its truth, rendered alone (``simulate``'s ``first_scan``)."""
+    item = next(simulate(scene, sensor=sensor, seed=seed, first_scan=k))
+    return item.scan, item.truth
+
+
+def _through_pose(scene, t: float, speed: float, curvature: float):
+    """``scene`` with the ego on a constant-curvature path through its pose at ``t``."""
+    path = RoadPath.from_curvature(
+        [0.0], [curvature], s0=-80.0, s1=80.0, start_pose=scene.ego.pose(t)
+    )
+    profile = SpeedProfile.constant(speed, s_at_zero=-speed * t)  # s = 0 at time t
+    return replace(scene, ego=VehicleMotion(path=path, profile=profile))
+
+
+def turn_poses(seeds: list[int], duration: float, ghost_2r: bool, cfg: DopplerConfig) -> None:
+    """Rotation against viewpoint in the wall's U-turns (module docstring)."""
+    sensor = SensorConfig() if ghost_2r else SensorConfig(ghost_2r_max_range_m=0.01)
+    hz = sensor.rotation_hz
+    for label, pick, curvature, stride in (
+        ("U-turn scans; altered: driven straight", lambda w: np.abs(w) > 0.45, 0.0, 1),
+        ("straight scans; altered: on an 8 m arc", lambda w: np.abs(w) < 1e-6, 0.125, 4),
+    ):
+        asis, alt = [], []
+        for seed in seeds:
+            scene = build_route("wall", duration_s=duration, seed=seed)
+            n = int(round(duration * hz))
+            t_mid = (np.arange(n) + 0.5) / hz
+            bv = scene.ego.body_velocity(t_mid)
+            ks = np.flatnonzero(pick(bv[:, 2]) & (bv[:, 0] > 1.0))[::stride]
+            for k in ks:
+                other = _through_pose(scene, float(t_mid[k]), float(bv[k, 0]), curvature)
+                asis.append(_scan_at(scene, sensor, seed, int(k)))
+                alt.append(_scan_at(other, sensor, seed, int(k)))
+
+        def errors(items):
+            out = []
+            for scan, truth in items:
+                fit = scan_velocity(scan, cfg)
+                out.append(1e3 * (fit.v[0] - truth.velocity[0]) if fit.valid else np.nan)
+            return np.array(out)
+
+        a, b = errors(asis), errors(alt)
+        d = a - b
+
+        def ms(x):
+            x = x[np.isfinite(x)]
+            return f"{x.mean():+.2f} ± {x.std(ddof=1) / np.sqrt(x.size):.2f}"
+
+        print(
+            f"wall {label} (seeds {' '.join(map(str, seeds))}, {a.size} scans): v_x error as "
+            f"driven {ms(a)} mm/s, altered {ms(b)}, as driven − altered {ms(d)}"
+        )
+        for name, items in (("as driven", asis), ("altered", alt)):
+            rows = contributions(items, cfg)
+            print(
+                f"  {name}: per 15° azimuth bin, share of the v_x error (mm/s) | mean "
+                "u − u_true of the pairs with Cauchy weight > 0.5 (mm/s) | accepted pairs/scan"
+            )
+            for lo in range(0, 360, 15):
+                sh, du, cnt = [], [], []
+                for r in rows:
+                    m = (r["deg"] >= lo) & (r["deg"] < lo + 15)
+                    sh.append(1e3 * float(np.sum(r["h_du"][m])))
+                    du.append(r["du"][m & (r["w"] > 0.5)])
+                    cnt.append(int(np.sum(m & (r["w"] > 0))))
+                sh, du = np.array(sh), 1e3 * np.concatenate(du)
+                print(
+                    f"    {lo:3d}–{lo + 15:3d}°: {sh.mean():+6.2f} ± "
+                    f"{sh.std(ddof=1) / np.sqrt(sh.size):.2f} | {du.mean():+7.1f} ± "
+                    f"{du.std(ddof=1) / np.sqrt(max(du.size, 2)):.1f} | {np.mean(cnt):5.1f}"
+                )
+
+
 def main() -> None:
     args = route_arguments(
         __doc__.splitlines()[0],
@@ -379,6 +467,12 @@ def main() -> None:
                 help="several seeds, pooled (overrides --seed)",
             ),  # fmt: skip
             ap.add_argument(
+                "--turn-poses",
+                action="store_true",
+                help="wall: U-turn scans driven straight and straight scans put on an arc, "
+                "paired with the scans as driven (uses --seeds/--seed, --duration)",
+            ),
+            ap.add_argument(
                 "--no-ghost-2r",
                 action="store_true",
                 help="simulate without the ego double-bounce ghosts (ghost_2r_max_range_m=0.01)",
@@ -390,6 +484,9 @@ def main() -> None:
         cfg = DopplerConfig(radial=replace(cfg.radial, beam_width_deg=0.0))
     seeds = args.seeds if args.seeds else [args.seed]
     tag = " (no 2r ghosts)" if args.no_ghost_2r else ""
+    if args.turn_poses:
+        turn_poses(seeds, args.duration, not args.no_ghost_2r, cfg)
+        return
     for route in args.routes:
         per_seed, est, true, con = [], [], [], []
         for seed in seeds:
