@@ -257,6 +257,9 @@ def contributions(items: list, cfg: DopplerConfig, ghost_lags: bool = False) -> 
             "h_du": h * (m.u - ut),  # each measurement's share of v̂_x − v̄_x (m/s)
             "du": m.u - ut,
             "w": fit.weights,
+            "peak_m": m.peak,
+            "range_m": m.range_m,
+            "yaw_rate": float(v[2]),
             "reference": 100.0 * (float(h @ ut) - v[0]) / v[0],
             "total": float(c.sum()),
             "fit": float(fit.v[0]),

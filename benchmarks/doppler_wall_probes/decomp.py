@@ -7,45 +7,28 @@ sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 from dataclasses import replace
 
 import numpy as np
-from doppler_scale_bias import row_body_velocity
+from doppler_scale_bias import contributions
 
-from fusionodom.estimators.doppler import DopplerConfig, radial_velocities
-from fusionodom.estimators.doppler.fit import fit_body_velocity
+from fusionodom.estimators.doppler import DopplerConfig
 
 
 def decompose(items, cfg):
-    recs = []
-    for scan, truth in items:
-        v = truth.velocity
-        m = radial_velocities(scan, cfg.radial)
-        fit = fit_body_velocity(m.azimuth, m.u, m.time_us, cfg.fit)
-        if not fit.valid:
-            continue
-        vb = row_body_velocity(scan, truth)
-        ts = scan.timestamps.astype(np.float64)
-        vx = np.interp(m.time_us, ts, vb[:, 0])
-        vy = np.interp(m.time_us, ts, vb[:, 1])
-        a = np.stack([np.cos(m.azimuth), np.sin(m.azimuth)], 1)
-        aw = a * fit.weights[:, None]
-        h = np.linalg.solve(aw.T @ a, aw.T)[0]
-        ut = vx * a[:, 0] + vy * a[:, 1]
-        c = 1e3 * h * (m.u - ut)  # mm/s contribution
-        recs.append(
-            dict(
-                err=1e3 * (fit.v[0] - v[0]),
-                yaw=v[2],
-                vx=v[0],
-                c=c,
-                az=m.azimuth,
-                rng=m.range_m,
-                peak=m.peak,
-                off=m.bearing_offset_rad,
-                w=fit.weights,
-                u=m.u,
-                ut=ut,
-            )
+    """Per scan: v_x error and each measurement's share (mm/s), from the benchmark's split."""
+    return [
+        dict(
+            err=1e3 * (r["fit"] - r["true"]),
+            yaw=r["yaw_rate"],
+            vx=r["true"],
+            c=1e3 * r["h_du"],
+            az=np.radians(r["deg"]),
+            rng=r["range_m"],
+            peak=r["peak_m"],
+            w=r["w"],
+            u=r["du"],  # u − u_true
+            ut=np.zeros_like(r["du"]),
         )
-    return recs
+        for r in contributions(items, cfg)
+    ]
 
 
 def summarize(recs, label):
