@@ -91,6 +91,16 @@ VARIANTS: dict[str, dict] = {
     "default, background quantile 0.9": dict(
         conditioning=ConditioningSettings(background_quantile=0.9)
     ),
+    # 30–32: each row's own level along range (block median) where above the median.
+    "default, range-local background 4 m": dict(
+        conditioning=ConditioningSettings(background_range_window_m=4.0)
+    ),
+    "default, range-local background 8 m": dict(
+        conditioning=ConditioningSettings(background_range_window_m=8.0)
+    ),
+    "default, range-local background 16 m": dict(
+        conditioning=ConditioningSettings(background_range_window_m=16.0)
+    ),
 }
 
 

@@ -1,4 +1,5 @@
-"""Input conditioning of polar scans: the per-range background quantile (closed forms)."""
+"""Input conditioning of polar scans: the per-range background quantile and the range-local
+background (closed forms, a known synthetic motion)."""
 
 from __future__ import annotations
 
@@ -76,13 +77,15 @@ def _shadowed_scene(pose, occluded: bool):
 
 
 @pytest.mark.parametrize("occluded", [True, False])
-def test_high_background_quantile_removes_the_shadow_bias_of_a_known_motion(
+def test_high_quantile_and_range_local_background_remove_the_shadow_bias_of_a_known_motion(
     occluded: bool,
 ) -> None:
     """2 m forward (8 m/s at 4 Hz): the clutter's occlusion shadows sweep with the
     sensor, faster than the scene (parallax ``t·(R/d − 1)``), and pull the median-
     conditioned translation long; the 90th-percentile background removes the clutter
-    and them. Without occlusion neither is biased."""
+    and them, the range-local background (8 m blocks) each row's clutter level, so the
+    shadows, whose edges are radial, stop being holes. Without occlusion none is
+    biased."""
     from synthetic_radar import render_scan
 
     from fusionodom.estimators.correlative import CorrelativeEstimator
@@ -93,19 +96,83 @@ def test_high_background_quantile_removes_the_shadow_bias_of_a_known_motion(
     s0 = render_scan(_shadowed_scene(p0, occluded), p0, seed=1, **kw)
     s1 = render_scan(_shadowed_scene(p1, occluded), p1, seed=2, t0=1_600_000_000_250_000, **kw)
     err = {}
-    for q in (0.5, 0.9):
+    for name, cond in (
+        ("median", ConditioningSettings()),
+        ("q0.9", ConditioningSettings(background_quantile=0.9)),
+        ("local", ConditioningSettings(background_range_window_m=8.0)),
+    ):
         est = CorrelativeEstimator(
             cart_pixels=128,
             max_range_m=32.0,
             deskew=DeskewSettings(enabled=False, doppler_shift=False, lookahead=0),
-            conditioning=ConditioningSettings(background_quantile=q),
+            conditioning=cond,
         )
-        err[q] = est.estimate(s0, s1).mean[0] - p1[0]
+        err[name] = est.estimate(s0, s1).mean[0] - p1[0]
     if occluded:
-        assert err[0.5] > 0.006  # measured +9.2 mm: long, as on the simulated routes
-        assert abs(err[0.9]) < 0.004  # measured −2.8 mm
+        assert err["median"] > 0.006  # measured +9.2 mm: long, as on the simulated routes
+        assert abs(err["q0.9"]) < 0.004  # measured −2.8 mm
+        assert abs(err["local"]) < 0.003  # measured −0.5 mm
     else:
-        assert abs(err[0.5]) < 0.002 and abs(err[0.9]) < 0.002  # measured −0.7, −1.0 mm
+        # measured −0.7, −1.0, −0.2 mm
+        assert all(abs(e) < 0.002 for e in err.values()), err
+
+
+def test_range_local_background_is_the_larger_of_the_ring_median_and_the_row_level() -> None:
+    # Row a holds the level a at every range (a cluttered half and a quiet half): the
+    # ring median over the even rows is 199, each row's block median is its own level,
+    # so every cell is removed, and a return on a bright row keeps its excess over
+    # that row's level (over the ring median with the median alone, it would be 151
+    # higher and the whole bright half would stay).
+    a, b = 400, 200
+    polar = np.repeat(np.arange(a, dtype=np.float32)[:, None], b, axis=1)
+    polar[350, 120] += 50.0
+    polar[100, 60] += 50.0
+    ranges = 3.0 + 0.2 * np.arange(b)
+    out = condition_polar(polar, ranges, ConditioningSettings(background_range_window_m=8.0))
+    assert out[350, 120] == pytest.approx(50.0, abs=1e-3)
+    assert out[100, 60] == 0.0  # 150 on a quiet row: below the ring median 199
+    rest = out.copy()
+    rest[350, 120] = 0.0
+    assert np.all(rest == 0.0)
+    median = condition_polar(polar, ranges, ConditioningSettings())
+    assert median[350, 120] == pytest.approx(350.0 + 50.0 - 199.0, abs=1e-3)
+
+
+def test_range_local_background_keeps_weak_structure_in_a_sparse_scene() -> None:
+    """Noise only, a weak isolated target (4× the mean noise in one cell) and a weak
+    facade (3× along 120 contiguous azimuths, one range bin): the range-local
+    background must keep (nearly) what the median keeps of both; a background that
+    removes weak structure where the scene is sparse (the 90th percentile, which
+    costs them 1.6 noise means; a window along azimuth, which the facade fills) keeps
+    well under that."""
+    rng = np.random.default_rng(7)
+    a, b = 400, 300
+    polar = rng.exponential(1.0, (a, b)).astype(np.float32)
+    polar[37, 200] += 4.0
+    polar[100:220, 150] += 3.0
+    ranges = 3.0 + 0.2 * np.arange(b)
+    kept = {
+        name: condition_polar(polar, ranges, cond)
+        for name, cond in (
+            ("median", ConditioningSettings()),
+            ("local", ConditioningSettings(background_range_window_m=8.0)),
+            ("q0.9", ConditioningSettings(background_quantile=0.9)),
+        )
+    }
+    target = {k: float(v[37, 200]) for k, v in kept.items()}
+    facade = {k: float(v[100:220, 150].mean()) for k, v in kept.items()}
+    assert target["local"] > 0.9 * target["median"]
+    assert facade["local"] > 0.9 * facade["median"]
+    assert target["q0.9"] < 0.8 * target["median"]  # the reference fails the same bound
+    assert facade["q0.9"] < 0.8 * facade["median"]
+    # and off the structure it removes at least as much noise as the median
+    assert np.mean(kept["local"] > 0) <= np.mean(kept["median"] > 0)
+
+
+@pytest.mark.parametrize("w", [-1.0, float("nan"), float("inf"), True])
+def test_background_range_window_out_of_range_is_refused(w: float) -> None:
+    with pytest.raises(ConfigError, match="background_range_window_m"):
+        ConditioningSettings(background_range_window_m=w)
 
 
 def test_cen_speckle_filter_is_the_zigzag_denoising_with_the_conditioning_settings() -> None:

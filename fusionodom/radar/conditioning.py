@@ -67,6 +67,17 @@ class ConditioningSettings:
             demo and in the benchmark's campus and mixed rows (more frames fail in
             the tunnel and car park), so it was reverted; 0.9 removed more of the
             bias but lost yaw in turns on one of four (``docs/estimators.md``).
+        background_range_window_m: when > 0, the background of each row is also its
+            own local level along range: the median of blocks of this length (m),
+            linearly interpolated between block centres, and the larger of it and the
+            per-range quantile is subtracted. The diffuse clutter is extended in range
+            (it runs from the sensor to the first opaque surface of each azimuth) and
+            its occlusion shadows have radial edges, which a window along range never
+            straddles: each row loses its own clutter level, so a shadow stops being
+            a hole in a bright surround. What is thin in range (walls, poles, a weak
+            isolated target) stays, and where a row holds only noise its local median
+            is the noise floor, below the per-range quantile, so sparse scenes are
+            conditioned as before. 0 (default): off, the per-range quantile alone.
         speckle: ``"cen"`` (Cen 2018 floor + threshold, soft), ``"cfar"``
             (cell-averaging CFAR along range) or ``"none"`` (default: on the simulated
             campus route with de-skew, ``"none"`` gave 0.012 m median error against
@@ -82,6 +93,7 @@ class ConditioningSettings:
     min_range_m: float = 2.5
     background: bool = True
     background_quantile: float = 0.5
+    background_range_window_m: float = 0.0
     speckle: str = "none"
     cen_sigma_bins: float = 15.0
     cen_z_q: float = 2.5
@@ -96,6 +108,12 @@ class ConditioningSettings:
         q = self.background_quantile
         if not (isinstance(q, (int, float)) and not isinstance(q, bool) and 0 <= q < 1):
             raise ConfigError(f"conditioning background_quantile must be in [0, 1), got {q!r}")
+        w = self.background_range_window_m
+        if not (isinstance(w, (int, float)) and not isinstance(w, bool) and np.isfinite(w)
+                and w >= 0):
+            raise ConfigError(
+                f"conditioning background_range_window_m must be >= 0 m, got {w!r}"
+            )
         if not (self.cen_sigma_bins > 0 and self.cen_z_q >= 0):
             raise ConfigError("conditioning cen_sigma_bins must be > 0 and cen_z_q >= 0")
         if not (
@@ -163,6 +181,34 @@ def box_decimate(
     )
 
 
+def _range_block_median(
+    x: NDArray[np.float32], ranges_m: NDArray[np.floating], settings: ConditioningSettings
+) -> NDArray[np.float32]:
+    """Each row's local level along range: block medians, interpolated (``(A, B)``).
+
+    Blocks of ``background_range_window_m`` (whole columns, at least 3) start at column
+    0; the last, partial block is folded into the one before it. The median of a block
+    sits at the block's centre column; between centres the level is linear, beyond the
+    first and last centre constant.
+    """
+    a, b = x.shape
+    r = np.asarray(ranges_m, dtype=np.float64)
+    step = float(np.median(np.diff(r))) if r.size > 1 else 1.0
+    n = max(int(round(settings.background_range_window_m / step)), 3)
+    nb = max(b // n, 1)
+    if nb == 1:
+        return np.repeat(np.median(x, axis=1, keepdims=True), b, axis=1)
+    head = np.median(x[:, : (nb - 1) * n].reshape(a, nb - 1, n), axis=2)
+    last = np.median(x[:, (nb - 1) * n :], axis=1, keepdims=True)
+    blocks = np.concatenate([head, last], axis=1).astype(np.float32)
+    centres = np.r_[(np.arange(nb - 1) + 0.5) * n - 0.5, 0.5 * ((nb - 1) * n + b - 1)]
+    f = np.interp(np.arange(b, dtype=np.float64), centres, np.arange(nb, dtype=np.float64))
+    i0 = np.minimum(np.floor(f).astype(np.intp), nb - 2)
+    w = (f - i0).astype(np.float32)
+    lo = blocks[:, i0]
+    return lo + w * (blocks[:, i0 + 1] - lo)  # exact where neighbouring blocks agree
+
+
 def condition_polar(
     polar: NDArray[np.floating],
     ranges_m: NDArray[np.floating],
@@ -198,7 +244,10 @@ def condition_polar(
         rows = x[::2]
         q = float(settings.background_quantile)
         floor = np.median(rows, axis=0) if q == 0.5 else np.quantile(rows, q, axis=0)
-        x -= floor[None, :].astype(np.float32)
+        floor = floor[None, :].astype(np.float32)
+        if settings.background_range_window_m > 0:
+            floor = np.maximum(floor, _range_block_median(x, ranges_m, settings))
+        x -= floor
         np.maximum(x, 0.0, out=x)
     b = float(bins_per_sample)
     if settings.speckle == "cen":
