@@ -109,11 +109,10 @@ class ConditioningSettings:
         if not (isinstance(q, (int, float)) and not isinstance(q, bool) and 0 <= q < 1):
             raise ConfigError(f"conditioning background_quantile must be in [0, 1), got {q!r}")
         w = self.background_range_window_m
-        if not (isinstance(w, (int, float)) and not isinstance(w, bool) and np.isfinite(w)
-                and w >= 0):
-            raise ConfigError(
-                f"conditioning background_range_window_m must be >= 0 m, got {w!r}"
-            )
+        if not (
+            isinstance(w, (int, float)) and not isinstance(w, bool) and np.isfinite(w) and w >= 0
+        ):
+            raise ConfigError(f"conditioning background_range_window_m must be >= 0 m, got {w!r}")
         if not (self.cen_sigma_bins > 0 and self.cen_z_q >= 0):
             raise ConfigError("conditioning cen_sigma_bins must be > 0 and cen_z_q >= 0")
         if not (
