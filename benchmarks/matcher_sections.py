@@ -41,7 +41,10 @@ def main() -> None:
     ap.add_argument("--velocity", default="auto", help="deskew.velocity_source (default auto)")
     ap.add_argument("--chunks", nargs="+", required=True, help="frame ranges FIRST:LAST")
     ap.add_argument(
-        "--windows", nargs="+", type=float, default=[0.0, 8.0],
+        "--windows",
+        nargs="+",
+        type=float,
+        default=[0.0, 8.0],
         help="background_range_window_m values (default 0 8; 0: the median alone)",
     )
     args = ap.parse_args()
@@ -68,8 +71,10 @@ def main() -> None:
                 d = e.mean - gt.relative[f] if e.valid else np.full(3, np.nan)
                 err[w].setdefault(str(kind[f]), []).append(d)
             scans.pop(f, None)
-    print("| velocity | window (m) | section (frames) | t_x RMS (m) | median Δt (m) "
-          "| yaw RMS (°) | catastrophic | invalid |")
+    print(
+        "| velocity | window (m) | section (frames) | t_x RMS (m) | median Δt (m) "
+        "| yaw RMS (°) | catastrophic | invalid |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for w in args.windows:
         for k, rows in err[w].items():

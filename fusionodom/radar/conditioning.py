@@ -76,8 +76,12 @@ class ConditioningSettings:
             straddles: each row loses its own clutter level, so a shadow stops being
             a hole in a bright surround. What is thin in range (walls, poles, a weak
             isolated target) stays, and where a row holds only noise its local median
-            is the noise floor, below the per-range quantile, so sparse scenes are
-            conditioned as before. 0 (default): off, the per-range quantile alone.
+            is the noise floor, about the per-range median. 0 (default): off, the
+            per-range quantile alone. Not the default: 8 m took the along-track bias out
+            of the campus and mixed routes (median per-frame error 0.0168 → 0.0102 m on
+            campus seed 5) but also removes what is extended in range and holds the
+            match in sparse scenes: 53 of 62 tunnel frames of a dev mixed log failed
+            (1 with the median; ``docs/estimators.md``).
         speckle: ``"cen"`` (Cen 2018 floor + threshold, soft), ``"cfar"``
             (cell-averaging CFAR along range) or ``"none"`` (default: on the simulated
             campus route with de-skew, ``"none"`` gave 0.012 m median error against
