@@ -214,6 +214,8 @@ def adopt_mask_geometry(
         else:
             # Checkpoints before the background quantile option: the per-range median.
             recorded.setdefault("background_quantile", 0.5)
+            # ... and before the range-local background: off.
+            recorded.setdefault("background_range_window_m", 0.0)
         stored = cls(**recorded)
         wanted[key] = stored
         if key in given:
