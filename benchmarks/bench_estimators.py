@@ -16,6 +16,7 @@ Times are medians over repeats (this is a shared 2-core machine: single runs are
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import statistics
 import sys
 import time
@@ -174,7 +175,9 @@ def bench_doppler(repeats: int) -> None:
     t_scan, t_min = statistics.median(runs), min(runs)
 
     def pair():
-        DopplerEstimator().estimate(s0, s1)
+        # Fresh scan objects: the per-scan store shared by the estimators (keyed by
+        # scan identity) would otherwise answer from the fits timed above.
+        DopplerEstimator().estimate(dataclasses.replace(s0), dataclasses.replace(s1))
 
     t_pair = median_time(pair, repeats * 2)
     fit = scan_velocity(s0, cfg)
