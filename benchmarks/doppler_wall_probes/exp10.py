@@ -4,7 +4,8 @@ sidelobes pull |u| low in rows that point into a nearly empty sector?
 
 Variants: ``base`` (the default antenna), ``nosl`` (pattern cut at 4 rows either side
 and no far-sidelobe floor: only the main lobe and the first sidelobes), ``floor70``
-(far-sidelobe floor −70 dB one-way instead of −40). Same scene, same noise seed.
+(far-sidelobe floor −70 dB one-way instead of −40), ``nochase`` (the scene without its
+chase car, which follows 14 m behind at the ego's speed). Same noise seed.
 Usage: ``python exp10.py SEED [turn|straight] [VARIANTS] [EVERY]``.
 """
 
@@ -17,6 +18,7 @@ from wallscans import render
 
 from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
 from fusionodom.sim import SensorConfig, build_route
+from fusionodom.sim.routes import RouteOptions
 
 seed = int(sys.argv[1])
 which = sys.argv[2] if len(sys.argv) > 2 else "turn"
@@ -34,12 +36,14 @@ cfgs = {
     "base": base,
     "nosl": dataclasses.replace(base, beam_rows=4, sidelobe_floor_db=-200.0),
     "floor70": dataclasses.replace(base, sidelobe_floor_db=-70.0),
+    "nochase": base,
 }
+scenes = {"nochase": build_route("wall", duration_s=60.0, seed=seed, options=RouteOptions(chase_car=False))}
 dcfg = DopplerConfig()
 res = {}
 for v in variants:
     e = []
-    for scan, truth in render(scene, cfgs[v], seed, ks):
+    for scan, truth in render(scenes.get(v, scene), cfgs[v], seed, ks):
         f = scan_velocity(scan, dcfg)
         e.append(1e3 * (f.v[0] - truth.velocity[0]) if f.valid else np.nan)
     res[v] = np.array(e)
