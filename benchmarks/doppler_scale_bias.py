@@ -480,11 +480,21 @@ def main() -> None:
                 action="store_true",
                 help="simulate without the ego double-bounce ghosts (ghost_2r_max_range_m=0.01)",
             ),
+            ap.add_argument(
+                "--moving-guard",
+                type=float,
+                default=0.0,
+                metavar="DEG",
+                help="fit.moving_guard_deg: set aside the pairs within DEG of a moving "
+                "object's run of outliers (default 0: off, the estimator's default)",
+            ),
         ),
     )
     cfg = DopplerConfig()
     if args.no_bearing_correction:
-        cfg = DopplerConfig(radial=replace(cfg.radial, beam_width_deg=0.0))
+        cfg = replace(cfg, radial=replace(cfg.radial, beam_width_deg=0.0))
+    if args.moving_guard:
+        cfg = replace(cfg, fit=replace(cfg.fit, moving_guard_deg=args.moving_guard))
     seeds = args.seeds if args.seeds else [args.seed]
     tag = " (no 2r ghosts)" if args.no_ghost_2r else ""
     if args.turn_poses:

@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 
 from fusionodom.errors import ConfigError, check_positive
 
-__all__ = ["FitSettings", "VelocityFit", "fit_body_velocity"]
+__all__ = ["FitSettings", "VelocityFit", "fit_body_velocity", "moving_object_guard"]
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -47,6 +47,15 @@ class FitSettings:
         correlation_factor: covariance inflation for correlated neighbouring pairs
             (1: none; the module docstring says why).
         seed: RANSAC random seed.
+        moving_guard_deg: also set aside the RANSAC inliers within this many degrees
+            of azimuth of a moving object, i.e. of a run of at least
+            ``moving_min_run`` consecutive outliers (0, the default: off). A moving
+            object's rows are outliers, but the rows at its edges mix its return with
+            the static scene's and read a radial velocity between the two, inside the
+            inlier threshold: a chase car 14 m behind pulls the wall's U-turns low
+            (``docs/estimators.md``, Doppler section).
+        moving_min_run: consecutive outliers (in azimuth order) that count as a moving
+            object for ``moving_guard_deg``.
     """
 
     ransac_iterations: int = 100
@@ -57,6 +66,8 @@ class FitSettings:
     max_condition: float = 1e4
     correlation_factor: float = 1.0
     seed: int = 0
+    moving_guard_deg: float = 0.0
+    moving_min_run: int = 3
 
     def __post_init__(self) -> None:
         check_positive("ransac_iterations", self.ransac_iterations, integer=True)
@@ -68,6 +79,9 @@ class FitSettings:
             )
         if not self.correlation_factor >= 1:
             raise ConfigError(f"correlation_factor must be >= 1, got {self.correlation_factor}")
+        if not self.moving_guard_deg >= 0:
+            raise ConfigError(f"moving_guard_deg must be >= 0, got {self.moving_guard_deg}")
+        check_positive("moving_min_run", self.moving_min_run, integer=True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -111,6 +125,45 @@ def _wls(a: NDArray, u: NDArray, w: NDArray) -> tuple[NDArray, NDArray]:
     return np.linalg.solve(n, aw.T @ u), n
 
 
+def moving_object_guard(
+    azimuth: NDArray[np.float64], outlier: NDArray[np.bool_], guard_rad: float, min_run: int
+) -> NDArray[np.bool_]:
+    """Measurements within ``guard_rad`` of a run of ``min_run`` consecutive outliers.
+
+    The runs are taken in azimuth order around the full circle (a run may wrap through
+    0); a single outlier (a bad correlation peak) is no run. Returns a boolean mask in
+    the measurements' own order; the run's members themselves are in it too.
+    """
+    m = azimuth.size
+    if m == 0:
+        return np.zeros(0, bool)
+    order = np.argsort(np.mod(azimuth, 2 * np.pi), kind="stable")
+    az = np.mod(azimuth[order], 2 * np.pi)
+    out = outlier[order]
+    # Run lengths of consecutive outliers, wrapping: start the walk after an inlier.
+    if out.all():
+        return np.ones(m, bool)
+    shift = int(np.flatnonzero(~out)[0]) + 1
+    rolled = np.roll(out, -shift)
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], rolled.astype(np.int8), [0]])))
+    starts, stops = edges[::2], edges[1::2]
+    in_run = np.zeros(m, bool)
+    for a, b in zip(starts, stops, strict=True):
+        if b - a >= min_run:
+            in_run[a:b] = True
+    in_run = np.roll(in_run, shift)
+    run_az = az[in_run]
+    if run_az.size == 0:
+        return np.zeros(m, bool)
+    # Angular distance of every measurement to its nearest run member.
+    d = np.abs(az[:, None] - run_az[None, :])
+    d = np.minimum(d, 2 * np.pi - d).min(axis=1)
+    near = d <= guard_rad + 1e-9  # a measurement exactly guard_rad away is in
+    mask = np.zeros(m, bool)
+    mask[order] = near
+    return mask
+
+
 def fit_body_velocity(
     azimuth: NDArray[np.float64],
     u: NDArray[np.float64],
@@ -142,6 +195,10 @@ def fit_body_velocity(
     score = np.where(inl, res, settings.ransac_threshold_m_s).sum(1)  # MSAC tie-break
     best = np.lexsort((score, -counts))[0]
     inliers = inl[best]
+    if settings.moving_guard_deg > 0:
+        inliers = inliers & ~moving_object_guard(
+            azimuth, ~inliers, np.radians(settings.moving_guard_deg), settings.moving_min_run
+        )
     n_in = int(inliers.sum())
     if n_in < settings.min_measurements:
         return _invalid(f"only {n_in} RANSAC inliers (need {settings.min_measurements})", m)
