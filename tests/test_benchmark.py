@@ -19,7 +19,7 @@ from fusionodom.benchmark import (
     plan_benchmark,
     run_benchmark,
 )
-from fusionodom.benchmark.aggregate import Stat, pool_logs
+from fusionodom.benchmark.aggregate import Stat, pool_logs, undertrained_models
 from fusionodom.benchmark.graph import Task
 from fusionodom.benchmark.report import findings
 from fusionodom.cli import main
@@ -299,6 +299,33 @@ def test_degraded_runs_are_warned_about(reference, tmp_path):
     data = json.loads((tmp_path / "b" / "results.json").read_text())
     assert data["degraded"] and data["warnings"] == list(outcome.warnings)
     assert "degraded" in (tmp_path / "b" / "results.md").read_text()
+
+
+@pytest.mark.skipif(not HAVE_TRAIN, reason="needs fusionodom.train (torch)")
+def test_models_stopped_inside_their_first_epoch_are_warned_about(reference, tmp_path):
+    """A training whose budget ended inside its first epoch is named in a WARNING line."""
+    import shutil
+
+    out, outcome = reference
+    trainings = {
+        dep.key: dep.label
+        for item in outcome.plan.items
+        for t in item.tasks
+        for dep in t.deps.values()
+        if dep.kind == "train"
+    }
+    # The reference's tiny trainings each finish their (one-batch) epoch: no warning.
+    assert undertrained_models(outcome.plan, TaskStore(out)) == []
+    copy = tmp_path / "bench"
+    shutil.copytree(out, copy)
+    key = sorted(trainings)[0]
+    result_file = TaskStore(copy).path(key) / "result.json"
+    result = json.loads(result_file.read_text())
+    result["history"] = [{**result["history"][0], "partial": True, "scans_per_s": 2.1}]
+    result_file.write_text(json.dumps(result))
+    (warning,) = undertrained_models(outcome.plan, TaskStore(copy))
+    assert warning.startswith(f"WARNING: {trainings[key]} stopped inside its first epoch")
+    assert "2.1 scans/s" in warning
 
 
 @pytest.mark.skipif(not HAVE_TRAIN, reason="needs fusionodom.train (torch)")

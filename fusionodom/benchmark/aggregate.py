@@ -18,7 +18,15 @@ from fusionodom.benchmark.plan import BenchmarkPlan, EvalItem
 from fusionodom.benchmark.rows import Row
 from fusionodom.benchmark.store import TaskStore
 
-__all__ = ["Stat", "TableRow", "build_table", "pool_logs", "degraded_runs", "METRICS"]
+__all__ = [
+    "Stat",
+    "TableRow",
+    "build_table",
+    "pool_logs",
+    "degraded_runs",
+    "undertrained_models",
+    "METRICS",
+]
 
 #: The metrics of the table, in column order.
 METRICS = ("translation_error_pct", "rotation_error_deg_per_km", "catastrophic_frames", "frames")
@@ -163,4 +171,34 @@ def degraded_runs(plan: BenchmarkPlan, store: TaskStore) -> list[str]:
                     f"WARNING: `{row.name}` on {item.log} (seed {item.seed}) is degraded: "
                     + "; ".join(health.get("reasons", []))
                 )
+    return out
+
+
+def undertrained_models(plan: BenchmarkPlan, store: TaskStore) -> list[str]:
+    """One ``WARNING:`` sentence per trained model that stopped inside its first epoch.
+
+    A training's budget is wall-clock minutes (the ``cpu`` profile's 3), so on a
+    machine busy with other work a model may get a fraction of one epoch and its rows
+    score an untrained network. The numbers stay in the table; these lines say which
+    models they rest on, with the throughput the training got.
+    """
+    trainings: dict[str, str] = {}
+    for item in plan.items:
+        for t in item.tasks:
+            for dep in t.deps.values():
+                if dep.kind == "train" and store.done(dep.key):
+                    trainings.setdefault(dep.key, dep.label)
+    out = []
+    for key, label in trainings.items():
+        history = store.result(key).get("history") or []
+        if len(history) > 1 or (history and not history[0].get("partial")):
+            continue
+        first = history[0] if history else {}
+        out.append(
+            f"WARNING: {label} stopped inside its first epoch "
+            f"({first.get('scans_per_s', float('nan')):.1f} scans/s within its budget; "
+            f"validation t_x RMS {first.get('val_tx_rms_m', float('nan')):.3f} m): the rows "
+            "using it score an undertrained model; rerun on a quieter machine, with more "
+            "--train-minutes or with --train-steps"
+        )
     return out

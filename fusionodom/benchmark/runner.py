@@ -10,7 +10,12 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from fusionodom.benchmark.aggregate import TableRow, build_table, degraded_runs
+from fusionodom.benchmark.aggregate import (
+    TableRow,
+    build_table,
+    degraded_runs,
+    undertrained_models,
+)
 from fusionodom.benchmark.config import BenchmarkConfig
 from fusionodom.benchmark.executor import Executor, RunSummary
 from fusionodom.benchmark.figures import write_figures
@@ -140,7 +145,7 @@ def run_benchmark(
         "logs": logs,
         "config": config.to_dict(),
     }
-    warnings = degraded_runs(plan, store)
+    warnings = degraded_runs(plan, store) + undertrained_models(plan, store)
     md, js = write_results(
         out, overall=table, by_route=by_route, meta=meta, figures=figures, warnings=warnings
     )
