@@ -101,6 +101,21 @@ VARIANTS: dict[str, dict] = {
     "default, range-local background 16 m": dict(
         conditioning=ConditioningSettings(background_range_window_m=16.0)
     ),
+    # 33–34: the finer grid with a background that removes the shadows (at 0.5 m/px both
+    # left the car park's t_x short by 2 %; at 0.25 m/px not).
+    "default, 512 px at 0.25 m/px, background quantile 0.75": dict(
+        cart_pixels=512, conditioning=ConditioningSettings(background_quantile=0.75)
+    ),
+    "default, 512 px at 0.25 m/px, range-local background 8 m": dict(
+        cart_pixels=512, conditioning=ConditioningSettings(background_range_window_m=8.0)
+    ),
+    # 35: the same with the row level capped at the ring's upper quartile.
+    "default, 512 px at 0.25 m/px, range-local background 8 m capped at q0.75": dict(
+        cart_pixels=512,
+        conditioning=ConditioningSettings(
+            background_range_window_m=8.0, background_range_cap_quantile=0.75
+        ),
+    ),
 }
 
 

@@ -138,6 +138,37 @@ def test_range_local_background_is_the_larger_of_the_ring_median_and_the_row_lev
     assert median[350, 120] == pytest.approx(350.0 + 50.0 - 199.0, abs=1e-3)
 
 
+def test_capped_range_local_background_is_the_row_level_up_to_the_ring_quartile() -> None:
+    # Row a holds the level a (as above): ring median 199 and upper quartile 298.5 over
+    # the even rows 0, 2, …, 398. With the cap the floor is max(199, min(a, 298.5)): a
+    # row brighter than its ring's upper quartile (a hedge along the road, bright at
+    # every range) keeps its excess over the quartile; rows below the cap lose their
+    # own level as without it.
+    a, b = 400, 200
+    polar = np.repeat(np.arange(a, dtype=np.float32)[:, None], b, axis=1)
+    polar[251, 120] += 50.0  # an odd row: the ring statistics (even rows) stay as they are
+    ranges = 3.0 + 0.2 * np.arange(b)
+    cfg = ConditioningSettings(background_range_window_m=8.0, background_range_cap_quantile=0.75)
+    out = condition_polar(polar, ranges, cfg)
+    level = np.arange(a, dtype=np.float64)
+    floor = np.maximum(199.0, np.minimum(level, 298.5))
+    want = np.repeat(np.maximum(level - floor, 0.0)[:, None], b, axis=1)
+    want[251, 120] += 50.0  # its row's level is below the cap: it keeps its excess, 50
+    np.testing.assert_allclose(out, want, atol=1e-3)
+    assert out[350, 0] == pytest.approx(51.5, abs=1e-3)  # uncapped: 0 (its own level)
+    uncapped = condition_polar(polar, ranges, ConditioningSettings(background_range_window_m=8.0))
+    assert uncapped[350, 0] == 0.0
+    # cap 1 is the uncapped background exactly
+    same = ConditioningSettings(background_range_window_m=8.0, background_range_cap_quantile=1.0)
+    np.testing.assert_array_equal(condition_polar(polar, ranges, same), uncapped)
+
+
+@pytest.mark.parametrize("c", [0.4, 1.1, float("nan"), True])
+def test_background_range_cap_quantile_out_of_range_is_refused(c: float) -> None:
+    with pytest.raises(ConfigError, match="background_range_cap_quantile"):
+        ConditioningSettings(background_range_cap_quantile=c)
+
+
 def test_range_local_background_keeps_weak_structure_in_a_sparse_scene() -> None:
     """Noise only, a weak isolated target (4× the mean noise in one cell) and a weak
     facade (3× along 120 contiguous azimuths, one range bin): the range-local

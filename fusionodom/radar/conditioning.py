@@ -91,6 +91,14 @@ class ConditioningSettings:
         cfar_window_bins, cfar_guard_bins: CA-CFAR training cells and guard cells on
             each side of the cell under test (range bins).
         cfar_scale: CA-CFAR threshold factor over the training cells' mean.
+        background_range_cap_quantile: with ``background_range_window_m`` > 0, the
+            row's local level is capped at this per-range quantile over azimuth before
+            the larger of it and ``background_quantile``'s level is subtracted, so
+            what is bright in its whole ring (hedges and tree rows along a tunnel
+            road, seen at a grazing angle) keeps its excess over the ring's upper
+            quantile. 1 (default): no cap. 0.75 kept the tunnel that the uncapped
+            8 m background loses, and at 0.25 m/px (512 px) also the car park
+            (``docs/estimators.md``); not a default.
     """
 
     enabled: bool = True
@@ -104,6 +112,7 @@ class ConditioningSettings:
     cfar_window_bins: int = 40
     cfar_guard_bins: int = 4
     cfar_scale: float = 1.5
+    background_range_cap_quantile: float = 1.0
 
     def __post_init__(self) -> None:
         if not (np.isfinite(self.min_range_m) and self.min_range_m >= 0):
@@ -130,6 +139,11 @@ class ConditioningSettings:
             )
         if not self.cfar_scale > 0:
             raise ConfigError(f"conditioning cfar_scale must be > 0, got {self.cfar_scale}")
+        c = self.background_range_cap_quantile
+        if not (isinstance(c, (int, float)) and not isinstance(c, bool) and 0.5 <= c <= 1):
+            raise ConfigError(
+                f"conditioning background_range_cap_quantile must be in [0.5, 1], got {c!r}"
+            )
 
 
 def ca_cfar(
@@ -249,7 +263,11 @@ def condition_polar(
         floor = np.median(rows, axis=0) if q == 0.5 else np.quantile(rows, q, axis=0)
         floor = floor[None, :].astype(np.float32)
         if settings.background_range_window_m > 0:
-            floor = np.maximum(floor, _range_block_median(x, ranges_m, settings))
+            local = _range_block_median(x, ranges_m, settings)
+            cq = float(settings.background_range_cap_quantile)
+            if cq < 1:
+                local = np.minimum(local, np.quantile(rows, cq, axis=0)[None, :].astype(np.float32))
+            floor = np.maximum(floor, local)
         x -= floor
         np.maximum(x, 0.0, out=x)
     b = float(bins_per_sample)

@@ -216,6 +216,8 @@ def adopt_mask_geometry(
             recorded.setdefault("background_quantile", 0.5)
             # ... and before the range-local background: off.
             recorded.setdefault("background_range_window_m", 0.0)
+            # ... and before its cap: none.
+            recorded.setdefault("background_range_cap_quantile", 1.0)
         stored = cls(**recorded)
         wanted[key] = stored
         if key in given:
