@@ -96,9 +96,10 @@ class ConditioningSettings:
             the larger of it and ``background_quantile``'s level is subtracted, so
             what is bright in its whole ring (hedges and tree rows along a tunnel
             road, seen at a grazing angle) keeps its excess over the ring's upper
-            quantile. 1 (default): no cap. 0.75 kept the tunnel that the uncapped
-            8 m background loses, and at 0.25 m/px (512 px) also the car park
-            (``docs/estimators.md``); not a default.
+            quantile. 1 (default): no cap. With 8 m and 0.75, at 0.25 m/px (512 px),
+            no tunnel frame of a dev mixed log failed (21 of 30 uncapped) and the car
+            park kept its accuracy, but the tunnel's t_x RMS rose by a third against
+            the median (``docs/estimators.md``); not a default.
     """
 
     enabled: bool = True
