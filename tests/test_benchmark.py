@@ -346,3 +346,19 @@ def test_scan_matching_rows_match_the_mask_training_profile(name):
     # after one failed frame (benchmark/config.py), in the masks' training and their rows.
     assert cfg.deskew.refine and mask.deskew.refine
     assert cfg.deskew == mask.deskew
+
+
+@pytest.mark.skipif(not HAVE_TRAIN, reason="needs fusionodom.train (torch)")
+def test_cpu_profile_budget_is_epochs_not_wall_clock():
+    """A cpu rerun trains the same steps on a busy machine: no minutes budget."""
+    from fusionodom.benchmark.tasks import resolve_train_config
+
+    config = benchmark_profile("cpu")
+    assert config.train_minutes is None and config.train_steps is None
+    epochs = {
+        model: resolve_train_config({"model": model, "profile": "cpu", "seed": 0,
+                                     "overrides": overrides})[0].optim.epochs
+        for model, overrides in (("mask:no-doppler-200", config.mask_overrides),
+                                 ("dave", config.dave_overrides))
+    }
+    assert epochs == {"mask:no-doppler-200": 3, "dave": 16}

@@ -177,10 +177,11 @@ def degraded_runs(plan: BenchmarkPlan, store: TaskStore) -> list[str]:
 def undertrained_models(plan: BenchmarkPlan, store: TaskStore) -> list[str]:
     """One ``WARNING:`` sentence per trained model that stopped inside its first epoch.
 
-    A training's budget is wall-clock minutes (the ``cpu`` profile's 3), so on a
-    machine busy with other work a model may get a fraction of one epoch and its rows
-    score an untrained network. The numbers stay in the table; these lines say which
-    models they rest on, with the throughput the training got.
+    With a budget in wall-clock minutes (``--train-minutes``) a model on a machine
+    busy with other work may get a fraction of one epoch and its rows score an
+    untrained network (the profiles' own budgets are epochs). The numbers stay in
+    the table; these lines say which models they rest on, with the throughput the
+    training got.
     """
     trainings: dict[str, str] = {}
     for item in plan.items:

@@ -6,11 +6,15 @@ Choices, each a field:
   ``seed_base + 10000 s + 1000/2000/3000 + i``, so no world is shared between seeds or
   splits) and its own training seed. The spread over seeds is therefore the spread of
   data *and* training. With the user's own logs only the training seed changes.
-- **Training budget** per model and seed (``train_minutes`` of wall clock, or
-  ``train_steps`` optimiser steps). A step budget makes a rerun bit-identical; a
-  minutes budget fits a deadline (the number of steps then depends on the machine's
-  load). ``cpu``: 3 minutes for each of the 5 models, so ``--seeds 3 --workers 2``
-  spends about 23 minutes of its hour training.
+- **Training budget** per model and seed: the training profile's ``epochs``
+  (``mask_overrides`` / ``dave_overrides``), ``train_minutes`` of wall clock or
+  ``train_steps`` optimiser steps, whichever ends first. An epoch or step budget
+  makes a rerun bit-identical and the seeds comparable; a minutes budget fits a
+  deadline, but the number of steps then depends on the machine's load (a busy
+  machine once left a model a fraction of one epoch). ``cpu``: 3 epochs for each
+  mask and 16 for DAVE-NN, what 3 minutes gave each on the quiet 2-core machine at
+  ``--workers 2`` (``docs/results.md``, Table II), so ``--seeds 3 --workers 2``
+  spends about 25 minutes training there.
 - **Raw scan matching on the masks' images.** The training-free ``correlative`` rows
   (``raw`` and its fusions) match the same Cartesian images the masks are trained on
   (``cpu``: 128 px at 0.5 m/px; ``paper``: 255 px at 0.5 m/px, as the paper's G), so
@@ -181,7 +185,9 @@ def benchmark_profile(name: str, **changes: Any) -> BenchmarkConfig:
                 test=SplitSpec(name="test", routes=("tunnel", "mixed", "campus"), minutes=2.0,
                                log_seconds=40.0),
             ),
-            train_minutes=3.0,
+            # The budget in epochs, not minutes (module docstring).
+            mask_overrides={"optim": {"epochs": 3}},
+            dave_overrides={"optim": {"epochs": 16}},
             estimator_options={"correlative": _scan_matching("cpu")},
         )
     return dataclasses.replace(base, **changes)

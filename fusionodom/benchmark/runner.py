@@ -23,6 +23,7 @@ from fusionodom.benchmark.graph import TaskGraph
 from fusionodom.benchmark.plan import BenchmarkPlan, plan_benchmark
 from fusionodom.benchmark.report import write_results
 from fusionodom.benchmark.store import TaskStore, write_json_atomic
+from fusionodom.benchmark.tasks import resolve_train_config
 from fusionodom.errors import ConfigError, OutputExistsError
 
 __all__ = ["BenchmarkOutcome", "run_benchmark", "RUN_RECORD"]
@@ -59,14 +60,22 @@ class BenchmarkOutcome:
 def _budget(config: BenchmarkConfig) -> str:
     if not config.learned:
         return "none (training-free rows only)"
-    parts = []
+    parts = [_epochs(config)]
     if config.train_minutes is not None:
         parts.append(f"{config.train_minutes:g} min of wall clock")
     if config.train_steps is not None:
         parts.append(f"{config.train_steps} optimiser steps")
-    if not parts:
-        return "the profile's epochs"
     return " or ".join(parts) + (" (whichever comes first)" if len(parts) > 1 else "")
+
+
+def _epochs(config: BenchmarkConfig) -> str:
+    def epochs(model: str, overrides: dict) -> int:
+        cfg, _ = resolve_train_config({"model": model, "profile": config.profile,
+                                       "overrides": overrides, "seed": 0})
+        return cfg.optim.epochs
+
+    mask = epochs("mask:2-channel-doppler", config.mask_overrides)
+    return f"{mask} epochs per mask, {epochs('dave', config.dave_overrides)} for DAVE-NN"
 
 
 def run_benchmark(

@@ -41,8 +41,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--resume", action="store_true",
                    help="continue an interrupted benchmark in DIR (finished tasks are kept)")
     p.add_argument("--train-minutes", type=float, default=None, metavar="M",
-                   help="wall-clock budget of each training (default: the profile's, 3 for "
-                   "cpu, none for paper)")
+                   help="wall-clock budget of each training, on top of the profile's epochs "
+                   "(cpu: 3 per mask, 16 for DAVE-NN; paper: 50); default: none")
     p.add_argument("--train-steps", type=positive_int, default=None, metavar="N",
                    help="optimiser-step budget of each training (default: none)")
     p.add_argument("--no-learned", action="store_true",
