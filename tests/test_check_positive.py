@@ -29,7 +29,7 @@ def test_integer_wants_an_int():
 
 
 def test_the_sensor_options_go_through_it():
-    with pytest.raises(ConfigError, match="sensor option num_bins must be a positive integer"):
+    with pytest.raises(ConfigError, match="sensor option num_bins must be an integer >= 16, got 0"):
         SensorConfig(num_bins=0)
     with pytest.raises(ConfigError, match="sensor option bin_size_m must be a positive finite"):
         SensorConfig(bin_size_m=math.inf)

@@ -16,6 +16,7 @@ bilinear sampling), written afresh. Azimuth interpolation wraps around the seam.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import cv2
 import numpy as np
@@ -23,7 +24,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
 from fusionodom.core.lru import LRUCache
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 
 __all__ = [
     "CartesianGeometry",
@@ -35,7 +36,7 @@ __all__ = [
 
 
 @dataclass(frozen=True)
-class CartesianGeometry:
+class CartesianGeometry(CheckedSettings):
     """Size and resolution of a square Cartesian image centred on the sensor.
 
     Attributes:
@@ -44,14 +45,10 @@ class CartesianGeometry:
 
     """
 
-    size: int = 256
-    resolution: float = 0.25
+    option_label: ClassVar[str] = "Cartesian"
 
-    def __post_init__(self) -> None:
-        if not (isinstance(self.size, int) and self.size >= 2):
-            raise ConfigError(f"Cartesian size must be an integer >= 2, got {self.size!r}")
-        if not self.resolution > 0:
-            raise ConfigError(f"Cartesian resolution must be positive, got {self.resolution!r}")
+    size: int = setting(256, at_least=2, integer=True)
+    resolution: float = setting(0.25, above=0, note="m/pixel")
 
     @property
     def centre(self) -> float:

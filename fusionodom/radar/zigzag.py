@@ -18,13 +18,13 @@ from __future__ import annotations
 import functools
 import sys
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, setting
 
 if TYPE_CHECKING:
     import torch
@@ -43,7 +43,7 @@ __all__ = [
 
 
 @dataclass(frozen=True, kw_only=True)
-class DenoiseSettings:
+class DenoiseSettings(CheckedSettings):
     """Cen-2018-style denoising of range profiles (:func:`denoise_profiles`).
 
     Attributes:
@@ -55,16 +55,11 @@ class DenoiseSettings:
             the Doppler velocity error (``docs/estimators.md``).
     """
 
-    sigma_bins: float = 15.0
-    z_q: float = 1.0
-    soft: bool = True
+    option_label: ClassVar[str] = "denoise"
 
-    def __post_init__(self) -> None:
-        if not (self.sigma_bins > 0 and self.z_q >= 0):
-            raise ConfigError(
-                "denoise sigma_bins must be positive and z_q non-negative, got "
-                f"sigma_bins={self.sigma_bins!r}, z_q={self.z_q!r}"
-            )
+    sigma_bins: float = setting(15.0, above=0)
+    z_q: float = setting(1.0, at_least=0)
+    soft: bool = True
 
 
 #: Denoising for :func:`detect_chirp`: Lisus et al.'s hard 2.5 σ, which keeps only clear

@@ -31,18 +31,18 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 
 __all__ = ["ArtefactSettings", "add_artefacts", "clutter_texture_db", "render_artefacts"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class ArtefactSettings:
+class ArtefactSettings(CheckedSettings):
     """Switches and levels of the scan artefacts (dB over the receiver noise per bin).
 
     Attributes:
@@ -60,30 +60,28 @@ class ArtefactSettings:
         clutter_seed: seed of the texture (world-fixed).
     """
 
+    option_label: ClassVar[str] = "artefacts:"
+
     interference: bool = True
-    interference_rate: float = 4.0
+    interference_rate: float = setting(4.0, at_least=0)
     interference_db: tuple[float, float] = (10.0, 25.0)
     vehicle_returns: bool = True
     vehicle_db: float = 58.0
     vehicle_seed: int = 7
     clutter: bool = True
     clutter_db_at_10m: float = 13.0
-    clutter_exponent: float = 1.2
-    clutter_sigma_db: float = 8.0
-    clutter_cell_m: float = 1.5
+    clutter_exponent: float = setting(1.2, at_least=0)
+    clutter_sigma_db: float = setting(8.0, at_least=0)
+    clutter_cell_m: float = setting(1.5, above=0)
     clutter_seed: int = 11
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         lo, hi = (float(v) for v in self.interference_db)
-        if not (self.interference_rate >= 0 and lo <= hi):
+        if not lo <= hi:
             raise ConfigError(
-                "artefacts: interference_rate must be >= 0 and interference_db (low, high)"
-            )
-        if not (
-            self.clutter_cell_m > 0 and self.clutter_sigma_db >= 0 and self.clutter_exponent >= 0
-        ):
-            raise ConfigError(
-                "artefacts: clutter_cell_m > 0, clutter_sigma_db >= 0, clutter_exponent >= 0"
+                f"artefacts: interference_db must be (low, high) with low <= high, "
+                f"got {self.interference_db!r}"
             )
 
     @classmethod

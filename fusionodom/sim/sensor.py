@@ -36,12 +36,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError, check_choice, check_positive
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.sim.artefacts import ArtefactSettings
 
 __all__ = ["SensorConfig", "SensorModel", "SPEED_OF_LIGHT_M_S", "PARITIES", "BYTE10_MODES"]
@@ -52,7 +53,7 @@ BYTE10_MODES = ("valid", "chirp")
 
 
 @dataclass(frozen=True, kw_only=True)
-class SensorConfig:
+class SensorConfig(CheckedSettings):
     """Parameters of the simulated radar (defaults: Navtech CTS350-X as in the RDD).
 
     Geometry and format:
@@ -99,76 +100,51 @@ class SensorConfig:
             clutter (:class:`fusionodom.sim.artefacts.ArtefactSettings`; ``False``: none).
     """
 
-    num_azimuths: int = navtech.AZIMUTHS
-    num_bins: int = navtech.BINS
-    bin_size_m: float = navtech.BIN_SIZE_M
+    option_label: ClassVar[str] = "sensor option"
+
+    num_azimuths: int = setting(navtech.AZIMUTHS, at_least=4, integer=True, note="even")
+    num_bins: int = setting(navtech.BINS, at_least=16, integer=True)
+    bin_size_m: float = setting(navtech.BIN_SIZE_M, above=0)
     range_offset_m: float = navtech.RANGE_OFFSET_M
-    rotation_hz: float = navtech.ROTATION_HZ
-    encoder_size: int = navtech.ENCODER_SIZE
-    doppler_beta_s: float = navtech.DOPPLER_BETA_S
-    chirp: str = "even_up"
-    byte10: str = "valid"
-    carrier_hz: float = 76.5e9
-    bandwidth_hz: float = 893e6
-    beam_fwhm_deg: float = 1.8
+    rotation_hz: float = setting(navtech.ROTATION_HZ, above=0)
+    encoder_size: int = setting(navtech.ENCODER_SIZE, above=0, integer=True)
+    doppler_beta_s: float = setting(navtech.DOPPLER_BETA_S, at_least=0)
+    chirp: str = setting("even_up", choices=PARITIES)
+    byte10: str = setting("valid", choices=BYTE10_MODES)
+    carrier_hz: float = setting(76.5e9, above=0)
+    bandwidth_hz: float = setting(893e6, above=0)
+    beam_fwhm_deg: float = setting(1.8, above=0)
     sidelobe_floor_db: float = -40.0
     snr_db_1m2_at_100m: float = 40.0
-    stc_corner_m: float = 30.0
+    stc_corner_m: float = setting(30.0, above=0)
     atmos_loss_db_per_km: float = 0.8
     saturation_db: float = 115.0
     leakage_db: float = 30.0
     ghost_2r_db: float = -22.0
-    ghost_2r_max_range_m: float = 40.0
+    ghost_2r_max_range_m: float = setting(40.0, above=0)
     noise_offset_counts: float = 23.0
-    counts_per_db: float = 2.0
-    beam_rows: int = 24
-    occlusion_cells: int = 2048
+    counts_per_db: float = setting(2.0, above=0)
+    beam_rows: int = setting(24, at_least=1, integer=True)
+    occlusion_cells: int = setting(2048, above=0, integer=True)
     occlusion_margin_m: float = 0.3
     artefacts: ArtefactSettings = ArtefactSettings()
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         # A mapping (JSON recipe) or a bool switches the artefacts (fusionodom.sim.artefacts).
         object.__setattr__(self, "artefacts", ArtefactSettings.coerce(self.artefacts))
-
-        for name in ("num_azimuths", "num_bins", "encoder_size", "occlusion_cells"):
-            check_positive(f"sensor option {name}", getattr(self, name), integer=True)
-        for name in (
-            "bin_size_m",
-            "rotation_hz",
-            "carrier_hz",
-            "bandwidth_hz",
-            "beam_fwhm_deg",
-            "stc_corner_m",
-            "counts_per_db",
-            "ghost_2r_max_range_m",
-        ):
-            check_positive(f"sensor option {name}", getattr(self, name))
-        if self.num_azimuths < 4 or self.num_azimuths % 2:
+        if self.num_azimuths % 2:
             raise ConfigError(
                 f"num_azimuths (--azimuths) must be an even number >= 4 so that up and down "
                 f"chirps pair up; got {self.num_azimuths}"
             )
-        if self.num_bins < 16:
-            raise ConfigError(f"num_bins (--bins) must be at least 16, got {self.num_bins}")
         if self.num_azimuths > self.encoder_size:
             raise ConfigError(
                 f"num_azimuths ({self.num_azimuths}) cannot exceed "
                 f"encoder_size ({self.encoder_size})"
             )
-        check_choice("sensor option chirp", self.chirp, PARITIES)
-        check_choice("sensor option byte10", self.byte10, BYTE10_MODES)
-        if not (
-            isinstance(self.doppler_beta_s, (int, float))
-            and np.isfinite(self.doppler_beta_s)
-            and self.doppler_beta_s >= 0
-        ):
-            raise ConfigError(
-                f"doppler_beta_s must be a finite number >= 0, got {self.doppler_beta_s!r}"
-            )
         if 1e6 / (self.rotation_hz * self.num_azimuths) < 1.0:
             raise ConfigError("rotation_hz × num_azimuths exceeds 10⁶ azimuths per second")
-        if not isinstance(self.beam_rows, int) or self.beam_rows < 1:
-            raise ConfigError(f"beam_rows must be an integer >= 1, got {self.beam_rows!r}")
 
     # ----------------------------------------------------------------- derived
     @property

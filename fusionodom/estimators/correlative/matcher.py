@@ -27,7 +27,7 @@ from dataclasses import dataclass, replace
 import torch
 from torch import Tensor
 
-from fusionodom.errors import ConfigError, check_positive
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.estimators.correlative.fourier_rotation import (
     PolarSpectrumSpec,
     RotationResult,
@@ -58,7 +58,7 @@ __all__ = [
 
 
 @dataclass(frozen=True, kw_only=True)
-class MatcherSettings:
+class MatcherSettings(CheckedSettings):
     """Settings of the Fourier matcher (units in the names).
 
     Attributes:
@@ -89,41 +89,27 @@ class MatcherSettings:
             local cross-power spectrum; ``upsample=1``: quadratic fit on the grid).
     """
 
-    resolution_m: float | None = None
-    max_translation_m: float = 8.0
-    n_angles: int = 720
+    resolution_m: float | None = setting(None, above=0, optional=True)
+    max_translation_m: float = setting(8.0, above=0)
+    n_angles: int = setting(720, at_least=8, integer=True)
     min_radius_frac: float = 0.04
     max_radius_frac: float = 0.85
-    taper_inner_frac: float = 0.7
-    spectrum_blur_px: float = 0.7
-    spectrum_padding: int = 1
+    taper_inner_frac: float = setting(0.7, at_least=0, below=1)
+    spectrum_blur_px: float = setting(0.7, at_least=0)
+    spectrum_padding: int = setting(1, choices=(1, 2))
     resolve_180: bool = True
-    flip_margin: float = 0.02
-    temperature: float = 0.02
-    rotation_temperature: float = 0.002
+    flip_margin: float = setting(0.02, at_least=0)
+    temperature: float = setting(0.02, above=0)
+    rotation_temperature: float = setting(0.002, above=0)
     subpixel: SubpixelSettings = SubpixelSettings()
 
     def __post_init__(self) -> None:
-        if self.resolution_m is not None:
-            check_positive("resolution_m", self.resolution_m)
-        check_positive("max_translation_m", self.max_translation_m)
-        if not (isinstance(self.n_angles, int) and self.n_angles >= 8):
-            raise ConfigError(f"n_angles must be an integer >= 8, got {self.n_angles!r}")
+        super().__post_init__()
         if not 0 <= self.min_radius_frac < self.max_radius_frac <= 1:
             raise ConfigError(
                 "need 0 <= min_radius_frac < max_radius_frac <= 1, got "
                 f"{self.min_radius_frac}, {self.max_radius_frac}"
             )
-        if not self.flip_margin >= 0:
-            raise ConfigError(f"flip_margin must be >= 0, got {self.flip_margin}")
-        if not 0 <= self.taper_inner_frac < 1:
-            raise ConfigError(f"taper_inner_frac must be in [0, 1), got {self.taper_inner_frac}")
-        if self.spectrum_padding not in (1, 2):
-            raise ConfigError(f"spectrum_padding must be 1 or 2, got {self.spectrum_padding!r}")
-        if not self.spectrum_blur_px >= 0:
-            raise ConfigError(f"spectrum_blur_px must be >= 0, got {self.spectrum_blur_px}")
-        check_positive("temperature", self.temperature)
-        check_positive("rotation_temperature", self.rotation_temperature)
 
     @property
     def resolution(self) -> float:

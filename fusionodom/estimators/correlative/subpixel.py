@@ -27,11 +27,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar
 
 import torch
 from torch import Tensor
 
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, setting
 from fusionodom.estimators.correlative.peaks import parabolic_offset, refine_peak_2d
 
 __all__ = [
@@ -45,7 +46,7 @@ __all__ = [
 
 
 @dataclass(frozen=True, kw_only=True)
-class SubpixelSettings:
+class SubpixelSettings(CheckedSettings):
     """How translation and rotation peaks are located below one grid step.
 
     Attributes:
@@ -55,16 +56,10 @@ class SubpixelSettings:
             grid) around the integer peak; 1.5 contains the true peak with margin.
     """
 
-    upsample: int = 16
-    radius: float = 1.5
+    option_label: ClassVar[str] = "subpixel"
 
-    def __post_init__(self) -> None:
-        if not (isinstance(self.upsample, int) and not isinstance(self.upsample, bool)):
-            raise ConfigError(f"subpixel upsample must be an integer >= 1, got {self.upsample!r}")
-        if self.upsample < 1:
-            raise ConfigError(f"subpixel upsample must be an integer >= 1, got {self.upsample}")
-        if not 0.5 < self.radius <= 8:
-            raise ConfigError(f"subpixel radius must be in (0.5, 8] grid steps, got {self.radius}")
+    upsample: int = setting(16, at_least=1, integer=True)
+    radius: float = setting(1.5, above=0.5, at_most=8, note="grid steps")
 
     @property
     def enabled(self) -> bool:

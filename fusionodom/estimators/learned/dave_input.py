@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError, EstimatorError, check_choice, check_positive
+from fusionodom.errors import CheckedSettings, ConfigError, EstimatorError, setting
 from fusionodom.radar.cartesian import CartesianGeometry
 from fusionodom.radar.doppler_split import doppler_channels, doppler_channels_cartesian
 
@@ -40,7 +40,7 @@ DAVE_INPUTS = ("cartesian", "polar", "ncc")
 
 
 @dataclass(frozen=True, kw_only=True)
-class DaveInputConfig:
+class DaveInputConfig(CheckedSettings):
     """How a scan becomes DAVE-NN's input tensor.
 
     Attributes:
@@ -56,26 +56,21 @@ class DaveInputConfig:
             correlation (m), so the slow fall of power with range does not dominate.
     """
 
-    kind: str = "ncc"
-    cart_pixels: int = 128
+    kind: str = setting("ncc", choices=DAVE_INPUTS)
+    cart_pixels: int = setting(128, at_least=16, integer=True)
     max_range_m: float = 64.0
     min_range_m: float = 4.0
-    range_step_m: float = 0.05
-    n_rows: int = 200
+    range_step_m: float = setting(0.05, above=0)
+    n_rows: int = setting(200, at_least=8, integer=True)
     max_lag: int = 45
     highpass_m: float = 1.5
 
     def __post_init__(self) -> None:
-        check_choice("DAVE input kind", self.kind, DAVE_INPUTS)
-        if not (isinstance(self.cart_pixels, int) and self.cart_pixels >= 16):
-            raise ConfigError(f"cart_pixels must be an integer >= 16, got {self.cart_pixels!r}")
+        super().__post_init__()
         if not 0 <= self.min_range_m < self.max_range_m:
             raise ConfigError(
                 f"need 0 <= min_range_m < max_range_m, got {self.min_range_m}, {self.max_range_m}"
             )
-        check_positive("range_step_m", self.range_step_m)
-        if not (isinstance(self.n_rows, int) and self.n_rows >= 8):
-            raise ConfigError(f"n_rows must be an integer >= 8, got {self.n_rows!r}")
         if not (isinstance(self.max_lag, int) and 1 <= self.max_lag < self.n_columns // 4):
             raise ConfigError(
                 f"max_lag must be an integer in [1, {self.n_columns // 4}), got {self.max_lag!r}"
