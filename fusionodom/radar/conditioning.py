@@ -24,6 +24,7 @@ at ``z_q`` σ) or cell-averaging CFAR. Every step is an option of
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -31,7 +32,7 @@ import torch.nn.functional as nnf
 from numpy.typing import NDArray
 from scipy.ndimage import uniform_filter1d
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles
 
 __all__ = [
@@ -46,7 +47,7 @@ SPECKLE_FILTERS = ("none", "cen", "cfar")
 
 
 @dataclass(frozen=True, kw_only=True)
-class ConditioningSettings:
+class ConditioningSettings(CheckedSettings):
     """How a polar scan is cleaned before the Cartesian projection.
 
     Attributes:
@@ -93,43 +94,19 @@ class ConditioningSettings:
         cfar_scale: CA-CFAR threshold factor over the training cells' mean.
     """
 
-    enabled: bool = True
-    min_range_m: float = 2.5
-    background: bool = True
-    background_quantile: float = 0.5
-    background_range_window_m: float = 0.0
-    speckle: str = "none"
-    cen_sigma_bins: float = 15.0
-    cen_z_q: float = 2.5
-    cfar_window_bins: int = 40
-    cfar_guard_bins: int = 4
-    cfar_scale: float = 1.5
+    option_label: ClassVar[str] = "conditioning"
 
-    def __post_init__(self) -> None:
-        if not (np.isfinite(self.min_range_m) and self.min_range_m >= 0):
-            raise ConfigError(f"conditioning min_range_m must be >= 0 m, got {self.min_range_m}")
-        check_choice("conditioning speckle", self.speckle, SPECKLE_FILTERS)
-        q = self.background_quantile
-        if not (isinstance(q, (int, float)) and not isinstance(q, bool) and 0 <= q < 1):
-            raise ConfigError(f"conditioning background_quantile must be in [0, 1), got {q!r}")
-        w = self.background_range_window_m
-        if not (
-            isinstance(w, (int, float)) and not isinstance(w, bool) and np.isfinite(w) and w >= 0
-        ):
-            raise ConfigError(f"conditioning background_range_window_m must be >= 0 m, got {w!r}")
-        if not (self.cen_sigma_bins > 0 and self.cen_z_q >= 0):
-            raise ConfigError("conditioning cen_sigma_bins must be > 0 and cen_z_q >= 0")
-        if not (
-            isinstance(self.cfar_window_bins, int)
-            and isinstance(self.cfar_guard_bins, int)
-            and self.cfar_window_bins >= 1
-            and self.cfar_guard_bins >= 0
-        ):
-            raise ConfigError(
-                "conditioning cfar_window_bins must be an integer >= 1 and cfar_guard_bins >= 0"
-            )
-        if not self.cfar_scale > 0:
-            raise ConfigError(f"conditioning cfar_scale must be > 0, got {self.cfar_scale}")
+    enabled: bool = True
+    min_range_m: float = setting(2.5, at_least=0)
+    background: bool = True
+    background_quantile: float = setting(0.5, at_least=0, below=1)
+    background_range_window_m: float = setting(0.0, at_least=0)
+    speckle: str = setting("none", choices=SPECKLE_FILTERS)
+    cen_sigma_bins: float = setting(15.0, above=0)
+    cen_z_q: float = setting(2.5, at_least=0)
+    cfar_window_bins: int = setting(40, at_least=1, integer=True)
+    cfar_guard_bins: int = setting(4, at_least=0, integer=True)
+    cfar_scale: float = setting(1.5, above=0)
 
 
 def ca_cfar(

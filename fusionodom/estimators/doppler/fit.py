@@ -28,13 +28,13 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from fusionodom.errors import ConfigError, check_positive
+from fusionodom.errors import CheckedSettings, setting
 
 __all__ = ["FitSettings", "VelocityFit", "fit_body_velocity", "moving_object_guard"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class FitSettings:
+class FitSettings(CheckedSettings):
     """Settings of the robust velocity fit.
 
     Attributes:
@@ -58,30 +58,16 @@ class FitSettings:
             object for ``moving_guard_deg``.
     """
 
-    ransac_iterations: int = 100
-    ransac_threshold_m_s: float = 1.0
-    cauchy_scale_m_s: float = 0.8
+    ransac_iterations: int = setting(100, above=0, integer=True)
+    ransac_threshold_m_s: float = setting(1.0, above=0)
+    cauchy_scale_m_s: float = setting(0.8, above=0)
     irls_iterations: int = 10
-    min_measurements: int = 20
+    min_measurements: int = setting(20, at_least=3, integer=True)
     max_condition: float = 1e4
-    correlation_factor: float = 1.0
+    correlation_factor: float = setting(1.0, at_least=1)
     seed: int = 0
-    moving_guard_deg: float = 0.0
-    moving_min_run: int = 3
-
-    def __post_init__(self) -> None:
-        check_positive("ransac_iterations", self.ransac_iterations, integer=True)
-        check_positive("ransac_threshold_m_s", self.ransac_threshold_m_s)
-        check_positive("cauchy_scale_m_s", self.cauchy_scale_m_s)
-        if not (isinstance(self.min_measurements, int) and self.min_measurements >= 3):
-            raise ConfigError(
-                f"min_measurements must be an integer >= 3, got {self.min_measurements!r}"
-            )
-        if not self.correlation_factor >= 1:
-            raise ConfigError(f"correlation_factor must be >= 1, got {self.correlation_factor}")
-        if not self.moving_guard_deg >= 0:
-            raise ConfigError(f"moving_guard_deg must be >= 0, got {self.moving_guard_deg}")
-        check_positive("moving_min_run", self.moving_min_run, integer=True)
+    moving_guard_deg: float = setting(0.0, at_least=0)
+    moving_min_run: int = setting(3, above=0, integer=True)
 
 
 @dataclass(frozen=True, eq=False)

@@ -52,7 +52,7 @@ import torch
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles_tensor, row_pair_shifts
 
 __all__ = [
@@ -65,7 +65,7 @@ __all__ = [
 
 
 @dataclass(frozen=True, kw_only=True)
-class RadialSettings:
+class RadialSettings(CheckedSettings):
     """How radial velocities are measured.
 
     Attributes:
@@ -86,30 +86,18 @@ class RadialSettings:
     min_range_m: float = 4.0
     max_range_m: float = 200.0
     denoise: DenoiseSettings = field(default_factory=DenoiseSettings)
-    max_speed_m_s: float = 30.0
-    min_peak: float = 0.3
-    max_ambiguity: float = 0.9
-    beam_width_deg: float = 1.8
-    counts_per_db: float = 2.0
+    max_speed_m_s: float = setting(30.0, above=0)
+    min_peak: float = setting(0.3, at_least=0, below=1)
+    max_ambiguity: float = setting(0.9, above=0, at_most=1)
+    beam_width_deg: float = setting(1.8, at_least=0, below=30, note="0: no bearing correction")
+    counts_per_db: float = setting(2.0, above=0)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if not 0 <= self.min_range_m < self.max_range_m:
             raise ConfigError(
                 f"need 0 <= min_range_m < max_range_m, got {self.min_range_m}, {self.max_range_m}"
             )
-        if not self.max_speed_m_s > 0:
-            raise ConfigError(f"max_speed_m_s must be positive, got {self.max_speed_m_s}")
-        if not 0 <= self.min_peak < 1:
-            raise ConfigError(f"min_peak must be in [0, 1), got {self.min_peak}")
-        if not 0 < self.max_ambiguity <= 1:
-            raise ConfigError(f"max_ambiguity must be in (0, 1], got {self.max_ambiguity}")
-        if not (0 <= self.beam_width_deg < 30):
-            raise ConfigError(
-                f"beam_width_deg must be in [0, 30) (0: no bearing correction), "
-                f"got {self.beam_width_deg}"
-            )
-        if not self.counts_per_db > 0:
-            raise ConfigError(f"counts_per_db must be positive, got {self.counts_per_db}")
 
 
 @dataclass(frozen=True, eq=False)
