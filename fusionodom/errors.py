@@ -169,6 +169,8 @@ class Allowed:
     note: str = ""
 
     def __post_init__(self) -> None:
+        if self.choices is not None:  # any iterable (a mapping's keys): kept as a tuple
+            object.__setattr__(self, "choices", tuple(self.choices))
         if self.at_least is not None and self.above is not None:
             raise TypeError("give at_least or above, not both")
         if self.at_most is not None and self.below is not None:

@@ -36,9 +36,9 @@ def test_choices_may_be_any_iterable_and_keep_their_order():
 def test_the_options_go_through_it():
     cases = [
         (lambda: SensorConfig(byte10="never"), "sensor option byte10 must be one of: valid, chirp"),
-        (lambda: RadarConfig(chirp="up"), "chirp must be one of: even_up, odd_up"),
+        (lambda: RadarConfig(chirp="up"), "RadarConfig.chirp must be one of: even_up, odd_up"),
         (lambda: SoftmaxConfig(resample="cubic"), "softmax fuser option resample must be one of"),
-        (lambda: MetricsConfig(normalisation="km"), "normalisation must be one of"),
+        (lambda: MetricsConfig(normalisation="km"), "MetricsConfig.normalisation must be one of"),
         (lambda: check_route_name("autobahn"), "route (--route) must be one of: wall, tunnel"),
     ]
     for build, message in cases:

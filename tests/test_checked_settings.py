@@ -1,4 +1,4 @@
-"""errors.setting / CheckedSettings: each setting's allowed values declared once, checked by one rule."""
+"""errors.setting / CheckedSettings: allowed values declared once, checked by one rule."""
 
 from dataclasses import dataclass
 from typing import ClassVar

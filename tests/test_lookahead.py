@@ -97,7 +97,7 @@ def test_last_pair_is_the_causal_estimate_and_flagged(ramp_scans):
 
 
 def test_lookahead_options():
-    with pytest.raises(ConfigError, match="lookahead must be 0 or 1"):
+    with pytest.raises(ConfigError, match=r"lookahead must be an integer in \[0, 1\], got 2"):
         DeskewSettings(lookahead=2)
     with pytest.raises(ConfigError, match="fused_prior"):
         DeskewSettings(lookahead=1, fused_prior=True)

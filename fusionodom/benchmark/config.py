@@ -29,12 +29,11 @@ Choices, each a field:
 from __future__ import annotations
 
 import dataclasses
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, check_choice, setting
 from fusionodom.sim.sensor import SensorConfig
 from fusionodom.sim.splits import SplitRecipe, SplitSpec
 
@@ -47,7 +46,7 @@ SEED_STRIDE = 10000
 
 
 @dataclass(frozen=True, kw_only=True)
-class BenchmarkConfig:
+class BenchmarkConfig(CheckedSettings):
     """A benchmark: data, models, rows and scoring.
 
     Attributes:
@@ -75,25 +74,25 @@ class BenchmarkConfig:
             ``|t_x error|`` exceeds 1 m, as in ``fusionodom run``.
     """
 
-    profile: str = "cpu"
-    seeds: int = 3
+    option_label: ClassVar[str] = "benchmark"
+
+    profile: str = setting("cpu", choices=PROFILES)
+    seeds: int = setting(3, above=0, integer=True)
     recipe: SplitRecipe = field(default_factory=SplitRecipe)
     sensor: SensorConfig = field(default_factory=SensorConfig)
     train_logs: tuple[str, ...] = ()
     val_logs: tuple[str, ...] = ()
     test_logs: tuple[str, ...] = ()
     learned: bool = True
-    train_minutes: float | None = None
-    train_steps: int | None = None
+    train_minutes: float | None = setting(None, above=0, optional=True)
+    train_steps: int | None = setting(None, above=0, integer=True, optional=True)
     mask_overrides: Mapping[str, Any] = field(default_factory=dict)
     dave_overrides: Mapping[str, Any] = field(default_factory=dict)
     estimator_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
-    step: int = 1
+    step: int = setting(1, above=0, integer=True)
 
     def __post_init__(self) -> None:
-        check_choice("profile (--profile)", self.profile, PROFILES)
-        if not (isinstance(self.seeds, int) and self.seeds >= 1):
-            raise ConfigError(f"seeds (--seeds) must be a positive integer, got {self.seeds!r}")
+        super().__post_init__()
         for name in ("train_logs", "val_logs", "test_logs"):
             object.__setattr__(self, name, tuple(str(p) for p in getattr(self, name)))
         if self.test_logs and self.learned and not (self.train_logs and self.val_logs):
@@ -103,16 +102,6 @@ class BenchmarkConfig:
             )
         if (self.train_logs or self.val_logs) and not self.test_logs:
             raise ConfigError("--logs-train/--logs-val need --logs-test (the logs to score)")
-        if self.train_minutes is not None and not (
-            self.train_minutes > 0 and math.isfinite(self.train_minutes)
-        ):
-            raise ConfigError(f"train_minutes must be positive, got {self.train_minutes}")
-        if self.train_steps is not None and not (
-            isinstance(self.train_steps, int) and self.train_steps >= 1
-        ):
-            raise ConfigError(f"train_steps must be a positive integer, got {self.train_steps!r}")
-        if not (isinstance(self.step, int) and self.step >= 1):
-            raise ConfigError(f"step must be a positive integer, got {self.step!r}")
         # Plain copies (not read-only views, which neither pickle nor deep-copy).
         object.__setattr__(self, "mask_overrides", dict(self.mask_overrides))
         object.__setattr__(self, "dave_overrides", dict(self.dave_overrides))

@@ -20,13 +20,14 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import ClassVar
 
 import gymnasium
 import numpy as np
 from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError, LogFormatError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, LogFormatError, setting
 from fusionodom.radar import (
     CartesianGeometry,
     doppler_channels,
@@ -51,7 +52,7 @@ DT_MAX_S = 3600.0
 
 
 @dataclass(frozen=True, kw_only=True)
-class ObservationConfig:
+class ObservationConfig(CheckedSettings):
     """Which arrays the environment shows the agent.
 
     Attributes:
@@ -62,12 +63,15 @@ class ObservationConfig:
             range to the image (``CartesianGeometry.fit_range``).
     """
 
+    option_label: ClassVar[str] = "observation"
+
     forms: tuple[str, ...] = ("polar",)
-    dtype: str = "float32"
-    cartesian_size: int = 256
-    cartesian_resolution: float | None = None
+    dtype: str = setting("float32", choices=DTYPES)
+    cartesian_size: int = setting(256, at_least=2, integer=True)
+    cartesian_resolution: float | None = setting(None, above=0, optional=True, note="m/pixel")
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         forms = (self.forms,) if isinstance(self.forms, str) else tuple(self.forms)
         if not forms:
             raise ConfigError(f"observation: give at least one form of {FORMS}")
@@ -76,16 +80,6 @@ class ObservationConfig:
             raise ConfigError(f"observation: unknown form(s) {bad}; choose from {FORMS}")
         if len(set(forms)) != len(forms):
             raise ConfigError(f"observation: forms repeat: {list(forms)}")
-        check_choice("observation dtype", self.dtype, DTYPES)
-        if not (isinstance(self.cartesian_size, int) and self.cartesian_size >= 2):
-            raise ConfigError(
-                f"cartesian_size must be an integer >= 2, got {self.cartesian_size!r}"
-            )
-        res = self.cartesian_resolution
-        if res is not None and not (isinstance(res, (int, float)) and np.isfinite(res) and res > 0):
-            raise ConfigError(
-                f"cartesian_resolution must be positive (m/pixel) or None, got {res!r}"
-            )
         object.__setattr__(self, "forms", forms)
 
     def geometry(self, max_range_m: float) -> CartesianGeometry:

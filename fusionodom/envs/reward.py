@@ -14,11 +14,12 @@ with ``q = 1`` (``norm="l1"``, the default: metres and radians) or ``q = 2``
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, setting
 from fusionodom.geometry import wrap_angle
 
 __all__ = ["RewardConfig", "NORMS", "pose_error", "reward_of"]
@@ -27,7 +28,7 @@ NORMS = ("l1", "squared")
 
 
 @dataclass(frozen=True, kw_only=True)
-class RewardConfig:
+class RewardConfig(CheckedSettings):
     """How an answered relative pose is scored against the ground truth.
 
     Attributes:
@@ -38,16 +39,11 @@ class RewardConfig:
         norm: ``"l1"`` or ``"squared"`` (see the module docstring).
     """
 
-    translation_weight: float = 1.0
-    rotation_weight: float = 10.0
-    norm: str = "l1"
+    option_label: ClassVar[str] = "reward"
 
-    def __post_init__(self) -> None:
-        for name in ("translation_weight", "rotation_weight"):
-            v = getattr(self, name)
-            if not (isinstance(v, (int, float)) and np.isfinite(v) and v >= 0):
-                raise ConfigError(f"reward {name} must be a finite number >= 0, got {v!r}")
-        check_choice("reward norm", self.norm, NORMS)
+    translation_weight: float = setting(1.0, at_least=0)
+    rotation_weight: float = setting(10.0, at_least=0)
+    norm: str = setting("l1", choices=NORMS)
 
 
 def pose_error(pose: ArrayLike, ground_truth: ArrayLike) -> NDArray[np.float64]:

@@ -58,6 +58,7 @@ from __future__ import annotations
 from collections.abc import Mapping
 from dataclasses import dataclass
 from itertools import combinations
+from typing import ClassVar
 
 import numpy as np
 from filterpy.kalman import KalmanFilter
@@ -67,7 +68,7 @@ from scipy.stats import chi2
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_THRESHOLD, UNOBSERVED_VARIANCE
 from fusionodom.core.order import check_dt
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, setting
 from fusionodom.fusers.configured import (
     ConfiguredFuser,
     accel_noise_option,
@@ -92,7 +93,7 @@ MEASUREMENT_JACOBIANS = ("first-order", "dt-scaling")
 
 
 @dataclass(frozen=True, kw_only=True)
-class KalmanConfig:
+class KalmanConfig(CheckedSettings):
     """Options of the ``kalman`` fuser.
 
     Attributes:
@@ -113,36 +114,20 @@ class KalmanConfig:
 
     """
 
+    option_label: ClassVar[str] = "kalman fuser option"
+
     estimators: tuple[str, ...] | None = None
     accel_noise: tuple[float, float, float] = (1.0, 0.5, 2.0)
-    gate_probability: float | None = 0.99
-    measurement_jacobian: str = "first-order"
-    max_rejected_steps: int = 4
+    gate_probability: float | None = setting(0.99, above=0, below=1, optional=True)
+    measurement_jacobian: str = setting("first-order", choices=MEASUREMENT_JACOBIANS)
+    max_rejected_steps: int = setting(4, above=0, integer=True)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         object.__setattr__(self, "estimators", estimator_names_option(self.estimators))
         object.__setattr__(
             self, "accel_noise", accel_noise_option(self.accel_noise, "kalman fuser")
         )
-        p = self.gate_probability
-        if p is not None and not 0.0 < p < 1.0:
-            raise ConfigError(
-                f"kalman fuser option gate_probability must be in (0, 1) or None, got {p!r}"
-            )
-        check_choice(
-            "kalman fuser option measurement_jacobian",
-            self.measurement_jacobian,
-            MEASUREMENT_JACOBIANS,
-        )
-        if (
-            isinstance(self.max_rejected_steps, bool)
-            or not isinstance(self.max_rejected_steps, int)
-            or self.max_rejected_steps < 1
-        ):
-            raise ConfigError(
-                "kalman fuser option max_rejected_steps must be a positive integer, "
-                f"got {self.max_rejected_steps!r}"
-            )
 
 
 @dataclass(frozen=True, kw_only=True)

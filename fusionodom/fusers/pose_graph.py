@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 
 import gtsam
 import numpy as np
@@ -48,7 +49,7 @@ from numpy.typing import NDArray
 from fusionodom.core import Estimate, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.order import check_dt
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, setting
 from fusionodom.fusers.configured import (
     ConfiguredFuser,
     accel_noise_option,
@@ -84,7 +85,7 @@ WEAK_VARIANCE = 1e2
 
 
 @dataclass(frozen=True, kw_only=True)
-class PoseGraphConfig:
+class PoseGraphConfig(CheckedSettings):
     """Options of the ``pose-graph`` fuser.
 
     Attributes:
@@ -100,27 +101,19 @@ class PoseGraphConfig:
 
     """
 
+    option_label: ClassVar[str] = "pose-graph fuser option"
+
     estimators: tuple[str, ...] | None = None
-    window: int = 10
-    robust_kernel: str = "cauchy"
-    robust_k: float | None = None
+    window: int = setting(10, at_least=3, integer=True)
+    robust_kernel: str = setting("cauchy", choices=ROBUST_KERNELS)
+    robust_k: float | None = setting(None, above=0, optional=True)
     smoothness: bool = True
     accel_noise: tuple[float, float, float] = (1.0, 0.5, 0.5)
-    iterations: int = 3
+    iterations: int = setting(3, at_least=1, integer=True)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         object.__setattr__(self, "estimators", estimator_names_option(self.estimators))
-        for name, lo in (("window", 3), ("iterations", 1)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < lo:
-                raise ConfigError(
-                    f"pose-graph fuser option {name} must be an integer >= {lo}, got {v!r}"
-                )
-        check_choice("pose-graph fuser option robust_kernel", self.robust_kernel, ROBUST_KERNELS)
-        if self.robust_k is not None and not (np.isfinite(self.robust_k) and self.robust_k > 0):
-            raise ConfigError(
-                f"pose-graph fuser option robust_k must be positive or None, got {self.robust_k!r}"
-            )
         object.__setattr__(
             self, "accel_noise", accel_noise_option(self.accel_noise, "pose-graph fuser")
         )

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -72,7 +73,7 @@ from fusionodom.core import Estimate, ScoreGrid1D, ScoreGrid2D, gaussian_grid, i
 from fusionodom.core import softmax as softmax_fn
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import resize_linear
-from fusionodom.errors import ConfigError, check_choice, check_positive
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.fusers.configured import ConfiguredFuser
 from fusionodom.registry import register_fuser
 
@@ -100,7 +101,7 @@ PROFILE_SOURCES = ("whole", "window")
 
 
 @dataclass(frozen=True, kw_only=True)
-class SoftmaxConfig:
+class SoftmaxConfig(CheckedSettings):
     """Options of the ``softmax`` fuser.
 
     Attributes:
@@ -128,22 +129,20 @@ class SoftmaxConfig:
 
     scan_matcher: str = "correlative"
     velocity: str = "doppler"
-    tau_s: float = 1.0
-    tau_d: float = 1.2
-    tau_w: float = 1e-4
+    option_label: ClassVar[str] = "softmax fuser option"
+
+    tau_s: float = setting(1.0, above=0)
+    tau_d: float = setting(1.2, above=0)
+    tau_w: float = setting(1e-4, above=0)
     fuse_ty: bool = False
     tx_support: tuple[float, float, int] = (-1.0, 5.0, 127)
     ty_support: tuple[float, float, int] = (-1.0, 1.0, 127)
-    velocity_input: str = "logits"
-    resample: str = "paper"
-    profile: str = "whole"
+    velocity_input: str = setting("logits", choices=VELOCITY_INPUTS)
+    resample: str = setting("paper", choices=RESAMPLE_MODES)
+    profile: str = setting("whole", choices=PROFILE_SOURCES)
 
     def __post_init__(self) -> None:
-        check_choice("softmax fuser option profile", self.profile, PROFILE_SOURCES)
-        check_choice("softmax fuser option resample", self.resample, RESAMPLE_MODES)
-        check_choice("softmax fuser option velocity_input", self.velocity_input, VELOCITY_INPUTS)
-        for name in ("tau_s", "tau_d", "tau_w"):
-            check_positive(f"softmax fuser option {name}", getattr(self, name))
+        super().__post_init__()
         if self.scan_matcher == self.velocity:
             raise ConfigError(
                 "softmax fuser options scan_matcher and velocity name the same estimator "

@@ -3,12 +3,11 @@
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
 from fusionodom.core import navtech
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, setting
 
 __all__ = ["RadarConfig", "CHIRP_CONVENTIONS", "CONFIG_FILENAME"]
 
@@ -19,12 +18,8 @@ CONFIG_FILENAME = "radar_config.json"
 CHIRP_CONVENTIONS = ("even_up", "odd_up", "byte10", "none", "auto")
 
 
-def _is_number(v: object) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
 @dataclass(frozen=True, kw_only=True)
-class RadarConfig:
+class RadarConfig(CheckedSettings):
     """Sensor configuration of one log; missing keys take Navtech CTS350-X defaults.
 
     Attributes:
@@ -36,30 +31,13 @@ class RadarConfig:
 
     """
 
-    bin_size_m: float = navtech.BIN_SIZE_M
-    range_offset_m: float = navtech.RANGE_OFFSET_M
-    encoder_size: int = navtech.ENCODER_SIZE
-    doppler_beta_s: float = navtech.DOPPLER_BETA_S
-    chirp: str = "auto"
-
-    def __post_init__(self) -> None:
-        if not (_is_number(self.bin_size_m) and 0 < self.bin_size_m < math.inf):
-            raise ConfigError(f"bin_size_m must be a positive number, got {self.bin_size_m!r}")
-        if not (
-            isinstance(self.encoder_size, int)
-            and not isinstance(self.encoder_size, bool)
-            and 0 < self.encoder_size <= 65536  # a uint16 count (bytes 8-9 of each row)
-        ):
-            raise ConfigError(
-                f"encoder_size must be a positive integer up to 65536, got {self.encoder_size!r}"
-            )
-        if not (_is_number(self.doppler_beta_s) and math.isfinite(self.doppler_beta_s)):
-            raise ConfigError(
-                f"doppler_beta_s must be a finite number, got {self.doppler_beta_s!r}"
-            )
-        if not (_is_number(self.range_offset_m) and math.isfinite(self.range_offset_m)):
-            raise ConfigError(f"range_offset_m must be a number, got {self.range_offset_m!r}")
-        check_choice("chirp", self.chirp, CHIRP_CONVENTIONS)
+    bin_size_m: float = setting(navtech.BIN_SIZE_M, above=0)
+    range_offset_m: float = setting(navtech.RANGE_OFFSET_M)
+    encoder_size: int = setting(
+        navtech.ENCODER_SIZE, above=0, at_most=65536, integer=True, note="a uint16 count"
+    )
+    doppler_beta_s: float = setting(navtech.DOPPLER_BETA_S)
+    chirp: str = setting("auto", choices=CHIRP_CONVENTIONS)
 
     @classmethod
     def load(cls, log_dir: str | Path) -> RadarConfig:

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.geometry import integrate, relative_poses
 from fusionodom.metrics.frame_errors import (
     CATASTROPHIC_TX_M,
@@ -43,7 +43,7 @@ METRICS_JSON_KEYS = (
 
 
 @dataclass(frozen=True, kw_only=True)
-class MetricsConfig:
+class MetricsConfig(CheckedSettings):
     """How trajectories are scored.
 
     Attributes:
@@ -58,26 +58,18 @@ class MetricsConfig:
     """
 
     segment_lengths_m: tuple[float, ...] = DEFAULT_SEGMENT_LENGTHS_M
-    step: int = 1
-    normalisation: str = "nominal"
-    catastrophic_tx_m: float = CATASTROPHIC_TX_M
+    step: int = setting(1, above=0, integer=True, note="frames")
+    normalisation: str = setting("nominal", choices=NORMALISATIONS)
+    catastrophic_tx_m: float = setting(CATASTROPHIC_TX_M, above=0)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         lengths = tuple(float(x) for x in self.segment_lengths_m)
         if not lengths or not all(x > 0 for x in lengths):
             raise ConfigError(
                 f"segment_lengths_m must be positive metres, got {self.segment_lengths_m!r}"
             )
         object.__setattr__(self, "segment_lengths_m", lengths)
-        if isinstance(self.step, bool) or not isinstance(self.step, int) or self.step < 1:
-            raise ConfigError(
-                f"step must be a positive integer number of frames, got {self.step!r}"
-            )
-        check_choice("normalisation", self.normalisation, NORMALISATIONS)
-        if not self.catastrophic_tx_m > 0:
-            raise ConfigError(
-                f"catastrophic_tx_m must be positive metres, got {self.catastrophic_tx_m!r}"
-            )
 
 
 @dataclass(frozen=True, kw_only=True)

@@ -30,6 +30,7 @@ At ``ξ = 0`` both steps reduce to the plain projection of
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from typing import ClassVar
 
 import numpy as np
 import torch
@@ -38,7 +39,7 @@ from numpy.typing import NDArray
 from torch import Tensor
 
 from fusionodom.core import RadarScan
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.radar.cartesian import CartesianGeometry
 
 __all__ = [
@@ -56,7 +57,7 @@ VELOCITY_SOURCES = ("auto", "doppler", "previous")
 
 
 @dataclass(frozen=True, kw_only=True)
-class DeskewSettings:
+class DeskewSettings(CheckedSettings):
     """Motion compensation of the scan image.
 
     Attributes:
@@ -96,34 +97,24 @@ class DeskewSettings:
             one more image and match per scan (docs/estimators.md).
     """
 
+    option_label: ClassVar[str] = "deskew"
+
     enabled: bool = True
     doppler_shift: bool = True
-    velocity_source: str = "auto"
+    velocity_source: str = setting("auto", choices=VELOCITY_SOURCES)
     refine: bool = True
-    refine_min_yaw_rate_deg_s: float = 0.25
+    refine_min_yaw_rate_deg_s: float = setting(0.25, at_least=0, note="°/s")
     fused_prior: bool = False
-    iterations: int = 3
-    lookahead: int = 1
+    iterations: int = setting(3, at_least=1, at_most=10, integer=True)
+    lookahead: int = setting(1, at_least=0, at_most=1, integer=True)
 
     def __post_init__(self) -> None:
-        check_choice("deskew velocity_source", self.velocity_source, VELOCITY_SOURCES)
-        w = self.refine_min_yaw_rate_deg_s
-        if not (np.isfinite(w) and w >= 0):
-            raise ConfigError(
-                "deskew refine_min_yaw_rate_deg_s must be >= 0 °/s, got "
-                f"{self.refine_min_yaw_rate_deg_s!r}"
-            )
-        if self.lookahead not in (0, 1) or isinstance(self.lookahead, bool):
-            raise ConfigError(f"deskew lookahead must be 0 or 1, got {self.lookahead!r}")
+        super().__post_init__()
         if self.lookahead and self.fused_prior:
             raise ConfigError(
                 "deskew lookahead=1 (the default) and fused_prior=True cannot be combined: "
                 "the lookahead previews the pair after the one being fused; set "
                 "lookahead=0 for fused_prior"
-            )
-        if not (isinstance(self.iterations, int) and 1 <= self.iterations <= 10):
-            raise ConfigError(
-                f"deskew iterations must be an integer in 1..10, got {self.iterations!r}"
             )
 
     @property

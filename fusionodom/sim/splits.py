@@ -24,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from fusionodom.errors import ConfigError, FusionOdomError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, FusionOdomError, check_choice, setting
 from fusionodom.io import RadarLog
 from fusionodom.sim.routes import check_route_name
 from fusionodom.sim.sensor import SensorConfig
@@ -81,7 +81,7 @@ class SplitSpec:
 
 
 @dataclass(frozen=True, kw_only=True)
-class SplitRecipe:
+class SplitRecipe(CheckedSettings):
     """The three splits and the seed base.
 
     Attributes:
@@ -106,14 +106,13 @@ class SplitRecipe:
             name="test", routes=("mixed", "tunnel", "mixed"), minutes=3.0, log_seconds=90.0
         )
     )
-    seed_base: int = 0
+    seed_base: int = setting(0, at_least=0, integer=True)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         for spec, name in ((self.train, "train"), (self.val, "val"), (self.test, "test")):
             if spec.name != name:
                 raise ConfigError(f"the {name} split is named {spec.name!r}")
-        if not isinstance(self.seed_base, int) or self.seed_base < 0:
-            raise ConfigError(f"seed_base must be a non-negative integer, got {self.seed_base!r}")
 
     @property
     def splits(self) -> tuple[SplitSpec, SplitSpec, SplitSpec]:

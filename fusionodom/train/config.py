@@ -37,7 +37,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, check_choice, setting
 from fusionodom.estimators.correlative import CORRELATIVE_MODES, MatcherSettings
 from fusionodom.estimators.learned import DaveInputConfig, DaveNetConfig, MaskNetConfig
 from fusionodom.estimators.learned.checkpoint import as_plain
@@ -57,7 +57,7 @@ RESUMABLE = ("epochs", "num_workers", "device", "amp", "cache_samples")
 
 
 @dataclass(frozen=True, kw_only=True)
-class OptimConfig:
+class OptimConfig(CheckedSettings):
     """How a model is fitted (shared by both tasks).
 
     Attributes:
@@ -75,34 +75,25 @@ class OptimConfig:
             first epoch decodes scans; off for data sets larger than memory.
     """
 
-    lr: float = 1e-3
+    lr: float = setting(1e-3, above=0)
     weight_decay: float = 0.0
-    batch_size: int = 16
-    epochs: int = 30
+    batch_size: int = setting(16, above=0, integer=True)
+    epochs: int = setting(30, above=0, integer=True)
     seed: int = 0
-    num_workers: int = 0
+    num_workers: int = setting(0, at_least=0, integer=True)
     device: str = "auto"
     amp: bool = True
     grad_clip: float = 5.0
-    mirror_prob: float = 0.5
+    mirror_prob: float = setting(0.5, at_least=0, at_most=1)
     cache_samples: bool = True
 
     def __post_init__(self) -> None:
-        if not self.lr > 0:
-            raise ConfigError(f"lr must be positive, got {self.lr}")
-        if not (isinstance(self.batch_size, int) and self.batch_size >= 1):
-            raise ConfigError(f"batch_size must be a positive integer, got {self.batch_size!r}")
-        if not (isinstance(self.epochs, int) and self.epochs >= 1):
-            raise ConfigError(f"epochs must be a positive integer, got {self.epochs!r}")
-        if not (isinstance(self.num_workers, int) and self.num_workers >= 0):
-            raise ConfigError(f"num_workers must be >= 0, got {self.num_workers!r}")
-        if not 0.0 <= self.mirror_prob <= 1.0:
-            raise ConfigError(f"mirror_prob must be in [0, 1], got {self.mirror_prob}")
+        super().__post_init__()
         resolve_device(self.device)
 
 
 @dataclass(frozen=True, kw_only=True)
-class DaveTrainConfig:
+class DaveTrainConfig(CheckedSettings):
     """Training DAVE-NN.
 
     Attributes:
@@ -119,21 +110,19 @@ class DaveTrainConfig:
     net: DaveNetConfig = field(default_factory=DaveNetConfig)
     input: DaveInputConfig = field(default_factory=DaveInputConfig)
     optim: OptimConfig = field(default_factory=OptimConfig)
-    rotation_weight: float = 1.0
-    calibration: str = "validation"
+    rotation_weight: float = setting(1.0, at_least=0)
+    calibration: str = setting("validation", choices=CALIBRATIONS)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         if self.input.channels != self.net.in_chans:
             object.__setattr__(
                 self, "net", dataclasses.replace(self.net, in_chans=self.input.channels)
             )
-        if not self.rotation_weight >= 0:
-            raise ConfigError(f"rotation_weight must be >= 0, got {self.rotation_weight}")
-        check_choice("DAVE-NN calibration", self.calibration, CALIBRATIONS)
 
 
 @dataclass(frozen=True, kw_only=True)
-class MaskTrainConfig:
+class MaskTrainConfig(CheckedSettings):
     """Training the masking network G through the matcher.
 
     Attributes:
@@ -154,7 +143,7 @@ class MaskTrainConfig:
     """
 
     net: MaskNetConfig = field(default_factory=MaskNetConfig)
-    mode: str = "2-channel-doppler"
+    mode: str = setting("2-channel-doppler", choices=CORRELATIVE_MODES)
     cart_pixels: int = 128
     resolution_m: float = 0.5
     antialias_range: bool = True
@@ -162,24 +151,22 @@ class MaskTrainConfig:
     deskew: DeskewSettings = field(default_factory=DeskewSettings)
     matcher: MatcherSettings = field(default_factory=MatcherSettings)
     optim: OptimConfig = field(default_factory=OptimConfig)
-    rotation_weight: float = 10.0
+    rotation_weight: float = setting(10.0, at_least=0)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         for name, cls in (("conditioning", ConditioningSettings), ("deskew", DeskewSettings)):
             value = getattr(self, name)
             if isinstance(value, Mapping):  # from a checkpoint's plain config
                 object.__setattr__(self, name, cls(**value))
             elif not isinstance(value, cls):
                 raise ConfigError(f"mask training {name} must be a {cls.__name__}")
-        check_choice("mask input (--input)", self.mode, CORRELATIVE_MODES)
         chans = 2 if self.mode == "2-channel-doppler" else 1
         if self.net.in_chans != chans:
             object.__setattr__(self, "net", dataclasses.replace(self.net, in_chans=chans))
         m = dataclasses.replace(self.matcher, resolution_m=float(self.resolution_m))
         m.max_shift_px(self.cart_pixels)
         object.__setattr__(self, "matcher", m)
-        if not self.rotation_weight >= 0:
-            raise ConfigError(f"rotation_weight must be >= 0, got {self.rotation_weight}")
 
     def image_spec(self) -> dict[str, Any]:
         """The image settings a checkpoint records for the correlative estimator."""

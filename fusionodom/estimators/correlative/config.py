@@ -11,11 +11,11 @@ import dataclasses
 import logging
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import torch
 
-from fusionodom.errors import ConfigError, check_choice, check_positive
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.estimators.correlative.matcher import MatcherSettings
 from fusionodom.estimators.correlative.subpixel import SubpixelSettings
 from fusionodom.estimators.learned import resolve_device
@@ -48,7 +48,7 @@ _MATCHER_FIELDS = tuple(
 
 
 @dataclass(frozen=True, kw_only=True)
-class CorrelativeConfig:
+class CorrelativeConfig(CheckedSettings):
     """Configuration of the ``correlative`` estimator.
 
     Attributes:
@@ -84,10 +84,12 @@ class CorrelativeConfig:
             de-skew, median background).
     """
 
-    mode: str = "full-scan"
-    cart_pixels: int = 256
-    max_range_m: float = 64.0
-    cart_resolution_m: float | None = None
+    option_label: ClassVar[str] = "correlative option"
+
+    mode: str = setting("full-scan", choices=CORRELATIVE_MODES)
+    cart_pixels: int = setting(256, at_least=16, integer=True)
+    max_range_m: float = setting(64.0, above=0)
+    cart_resolution_m: float | None = setting(None, above=0, optional=True)
     antialias_range: bool = True
     matcher: MatcherSettings = dataclasses.field(default_factory=MatcherSettings)
     device: str = "cpu"
@@ -95,10 +97,10 @@ class CorrelativeConfig:
     subpixel: SubpixelSettings = SubpixelSettings()
     conditioning: ConditioningSettings = ConditioningSettings()
     deskew: DeskewSettings = DeskewSettings()
-    covariance_temperature: float = 0.002
+    covariance_temperature: float = setting(0.002, above=0)
 
     def __post_init__(self) -> None:
-        check_positive("correlative option covariance_temperature", self.covariance_temperature)
+        super().__post_init__()
         # Nested settings given as mappings (a JSON config) become their dataclasses.
         for name, cls in (
             ("subpixel", SubpixelSettings),
@@ -112,13 +114,6 @@ class CorrelativeConfig:
                 raise ConfigError(
                     f"correlative option {name} must be a {cls.__name__} or a mapping of its fields"
                 )
-        check_choice("correlative mode", self.mode, CORRELATIVE_MODES)
-        if not (isinstance(self.cart_pixels, int) and self.cart_pixels >= 16):
-            raise ConfigError(f"cart_pixels must be an integer >= 16, got {self.cart_pixels!r}")
-        if not self.max_range_m > 0:
-            raise ConfigError(f"max_range_m must be positive, got {self.max_range_m}")
-        if self.cart_resolution_m is not None and not self.cart_resolution_m > 0:
-            raise ConfigError(f"cart_resolution_m must be positive, got {self.cart_resolution_m}")
         m = self.matcher
         if isinstance(m, Mapping):  # a nested JSON object: {"matcher": {"n_angles": 360}}
             m = MatcherSettings(**m)

@@ -29,7 +29,7 @@ term keeps a very sharp Gaussian from falling between bins.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -38,7 +38,7 @@ from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import gaussian_grid
 from fusionodom.core.options import resolve_config
 from fusionodom.core.order import check_scan_order
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.estimators.doppler.fit import FitSettings, VelocityFit, fit_body_velocity
 from fusionodom.estimators.doppler.interval import integrate_interval
 from fusionodom.estimators.doppler.radial import RadialSettings, radial_velocities
@@ -49,7 +49,7 @@ __all__ = ["DopplerConfig", "DopplerEstimator", "scan_velocity"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class DopplerConfig:
+class DopplerConfig(CheckedSettings):
     """Configuration of the ``doppler`` estimator.
 
     Nested settings are overridden by name: ``create_estimator("doppler",
@@ -74,18 +74,21 @@ class DopplerConfig:
         cache_size: number of scans whose velocity is kept.
     """
 
+    option_label: ClassVar[str] = "doppler option"
+
     radial: RadialSettings = field(default_factory=RadialSettings)
     fit: FitSettings = field(default_factory=FitSettings)
-    accel_std_m_s2: float = 2.0
+    accel_std_m_s2: float = setting(2.0, at_least=0)
     velocity_correction: tuple[float, float] | None = None
     tx_support_m: tuple[float, float] = (-1.0, 5.0)
     ty_support_m: tuple[float, float] = (-1.0, 1.0)
-    grid_bins: int = 127
+    grid_bins: int = setting(127, at_least=2, integer=True)
     outlier_floor_min: float = 0.01
     outlier_floor_max: float = 0.5
     cache_size: int = 4
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         for name, cls in (("radial", RadialSettings), ("fit", FitSettings)):
             if not isinstance(getattr(self, name), cls):
                 raise ConfigError(
@@ -96,15 +99,11 @@ class DopplerConfig:
             lo, hi = getattr(self, name)
             if not hi > lo:
                 raise ConfigError(f"{name} must be (low, high) with high > low, got {(lo, hi)}")
-        if not (isinstance(self.grid_bins, int) and self.grid_bins >= 2):
-            raise ConfigError(f"grid_bins must be an integer >= 2, got {self.grid_bins!r}")
         if not 0 < self.outlier_floor_min <= self.outlier_floor_max < 1:
             raise ConfigError(
                 "need 0 < outlier_floor_min <= outlier_floor_max < 1, got "
                 f"{self.outlier_floor_min}, {self.outlier_floor_max}"
             )
-        if not self.accel_std_m_s2 >= 0:
-            raise ConfigError(f"accel_std_m_s2 must be >= 0, got {self.accel_std_m_s2}")
         if self.velocity_correction is not None:
             vc = tuple(float(v) for v in self.velocity_correction)
             if len(vc) != 2 or not all(np.isfinite(vc)) or not vc[0] > 0:

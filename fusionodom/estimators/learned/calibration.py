@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -40,7 +40,7 @@ from scipy.optimize import minimize, minimize_scalar
 from scipy.special import logsumexp
 
 from fusionodom.core.grids import grid_moments
-from fusionodom.errors import ConfigError
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 
 __all__ = [
     "AXES",
@@ -62,7 +62,7 @@ MIN_FLOOR = 1e-12
 
 
 @dataclass(frozen=True)
-class AxisCalibration:
+class AxisCalibration(CheckedSettings):
     """The calibration of one head.
 
     Attributes:
@@ -71,18 +71,14 @@ class AxisCalibration:
         var_floor: variance added (unit², m² or rad²).
     """
 
-    temperature: float = 1.0
-    var_scale: float = 1.0
-    var_floor: float = 0.0
+    option_label: ClassVar[str] = "calibration"
+
+    temperature: float = setting(1.0, above=0)
+    var_scale: float = setting(1.0, at_least=0)
+    var_floor: float = setting(0.0, at_least=0)
 
     def __post_init__(self) -> None:
-        if not (math.isfinite(self.temperature) and self.temperature > 0):
-            raise ConfigError(f"calibration temperature must be > 0, got {self.temperature}")
-        if not (self.var_scale >= 0 and self.var_floor >= 0):
-            raise ConfigError(
-                f"calibration var_scale and var_floor must be >= 0, got {self.var_scale}, "
-                f"{self.var_floor}"
-            )
+        super().__post_init__()
         if self.var_scale == 0 and self.var_floor == 0:
             raise ConfigError("calibration var_scale and var_floor cannot both be 0")
 

@@ -17,7 +17,7 @@ from pathlib import Path
 import torch
 from torch import Tensor, nn
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.estimators.learned.backbone import NORMS, pooled_backbone
 from fusionodom.estimators.learned.calibration import AXES, DaveCalibration
 from fusionodom.estimators.learned.checkpoint import load_checkpoint, load_weights
@@ -31,7 +31,7 @@ log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True, kw_only=True)
-class DaveNetConfig:
+class DaveNetConfig(CheckedSettings):
     """Architecture of DAVE-NN.
 
     Attributes:
@@ -48,13 +48,14 @@ class DaveNetConfig:
     in_chans: int = 2
     hidden: tuple[int, ...] = (512, 1024, 512, 256, 128)
     head_hidden: int = 256
-    bins: int = 127
+    bins: int = setting(127, at_least=2, integer=True)
     tx_support_m: tuple[float, float] = (-1.0, 5.0)
     ty_support_m: tuple[float, float] = (-1.0, 1.0)
     theta_support_rad: tuple[float, float] = (-0.5, 0.5)
-    norm: str = "batch"
+    norm: str = setting("batch", choices=NORMS)
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         object.__setattr__(self, "hidden", tuple(int(h) for h in self.hidden))
         for name in ("tx_support_m", "ty_support_m", "theta_support_rad"):
             lo, hi = (float(v) for v in getattr(self, name))
@@ -63,9 +64,6 @@ class DaveNetConfig:
             object.__setattr__(self, name, (lo, hi))
         if not self.hidden or min(self.hidden) < 1:
             raise ConfigError(f"hidden must be positive layer sizes, got {self.hidden}")
-        if not (isinstance(self.bins, int) and self.bins >= 2):
-            raise ConfigError(f"bins must be an integer >= 2, got {self.bins!r}")
-        check_choice("DAVE-NN norm", self.norm, NORMS)
 
     def supports(self) -> Tensor:
         """``(3, bins)`` bin centres of t_x (m), t_y (m), θ (rad)."""

@@ -18,7 +18,7 @@ import torch
 import torch.nn.functional as nnf
 from torch import Tensor, nn
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.estimators.learned.backbone import NORMS, batchnorm_to_groupnorm, feature_backbone
 from fusionodom.estimators.learned.checkpoint import load_checkpoint, load_weights
 
@@ -26,7 +26,7 @@ __all__ = ["MaskNetConfig", "MaskNet", "mask_from_checkpoint"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class MaskNetConfig:
+class MaskNetConfig(CheckedSettings):
     """Architecture of G.
 
     Attributes:
@@ -41,20 +41,16 @@ class MaskNetConfig:
     """
 
     backbone: str = "efficientnet_b0"
-    in_chans: int = 2
+    in_chans: int = setting(2, choices=(1, 2))
     stride: int = 8
-    aspp_channels: int = 64
+    aspp_channels: int = setting(64, at_least=4, integer=True)
     atrous_rates: tuple[int, int, int] = (2, 4, 6)
-    norm: str = "batch"
+    norm: str = setting("batch", choices=NORMS)
     init_bias: float = 2.0
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         object.__setattr__(self, "atrous_rates", tuple(int(r) for r in self.atrous_rates))
-        if self.in_chans not in (1, 2):
-            raise ConfigError(f"in_chans must be 1 or 2, got {self.in_chans!r}")
-        check_choice("mask net norm", self.norm, NORMS)
-        if not (isinstance(self.aspp_channels, int) and self.aspp_channels >= 4):
-            raise ConfigError(f"aspp_channels must be an integer >= 4, got {self.aspp_channels!r}")
         if len(self.atrous_rates) != 3 or min(self.atrous_rates) < 1:
             raise ConfigError(f"atrous_rates must be three rates >= 1, got {self.atrous_rates}")
 

@@ -6,14 +6,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from fusionodom.errors import ConfigError, SimulationError, check_choice
+from fusionodom.errors import CheckedSettings, SimulationError, check_choice, setting
 from fusionodom.sim.scenery import CAR_LENGTH_M
 
 __all__ = ["ROUTE_DESCRIPTIONS", "RouteOptions", "check_route_name", "check_seed", "route_names"]
 
 
 @dataclass(frozen=True, kw_only=True)
-class RouteOptions:
+class RouteOptions(CheckedSettings):
     """Knobs shared by all routes.
 
     Attributes:
@@ -25,15 +25,9 @@ class RouteOptions:
     """
 
     chase_car: bool = True
-    chase_gap_m: float = 14.0
-    traffic: float = 1.0
+    chase_gap_m: float = setting(14.0, above=CAR_LENGTH_M, note="more than a car length")
+    traffic: float = setting(1.0, at_least=0)
     ghosts: bool = True
-
-    def __post_init__(self) -> None:
-        if not self.chase_gap_m > CAR_LENGTH_M:
-            raise ConfigError(f"chase_gap_m must exceed a car length ({CAR_LENGTH_M} m)")
-        if not self.traffic >= 0:
-            raise ConfigError(f"traffic must be >= 0, got {self.traffic}")
 
 
 ROUTE_DESCRIPTIONS: dict[str, str] = {
