@@ -36,7 +36,7 @@ A scan without up/down modulation cannot be served and raises
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 import torch
@@ -46,7 +46,7 @@ from fusionodom.core import Estimate, RadarScan, ScoreGrid1D, invalid_estimate
 from fusionodom.core.estimate import UNOBSERVED_VARIANCE
 from fusionodom.core.grids import grid_moments
 from fusionodom.core.options import resolve_config
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, setting
 from fusionodom.estimators.doppler import VelocityFit, integrate_interval
 from fusionodom.estimators.learned import (
     AXES,
@@ -64,7 +64,7 @@ DAVE_ROTATION = ("unobserved", "network")
 
 
 @dataclass(frozen=True, kw_only=True)
-class DaveConfig:
+class DaveConfig(CheckedSettings):
     """Configuration of the ``dave`` estimator.
 
     Attributes:
@@ -81,10 +81,12 @@ class DaveConfig:
             bin distribution's variance, as for ``t_x`` and ``t_y``.
     """
 
+    option_label: ClassVar[str] = "dave option"
+
     checkpoint: str | None = None
     device: str = "cpu"
     cache_size: int = 4
-    rotation: str = "unobserved"
+    rotation: str = setting("unobserved", choices=DAVE_ROTATION)
 
     def __post_init__(self) -> None:
         if self.checkpoint is None:
@@ -93,8 +95,8 @@ class DaveConfig:
                 "`--checkpoint dave=PATH` on the command line); train one with "
                 "`fusionodom train dave`"
             )
+        super().__post_init__()
         object.__setattr__(self, "checkpoint", str(self.checkpoint))
-        check_choice("dave option rotation", self.rotation, DAVE_ROTATION)
         resolve_device(self.device)
 
 

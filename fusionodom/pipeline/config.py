@@ -9,7 +9,7 @@ from pathlib import Path
 from types import MappingProxyType
 from typing import Any
 
-from fusionodom.errors import ConfigError, check_choice
+from fusionodom.errors import CheckedSettings, ConfigError, check_choice, setting
 from fusionodom.io.datasets import preset_names
 
 __all__ = ["PipelineConfig", "PRIORS", "with_checkpoints", "with_options"]
@@ -19,7 +19,7 @@ PRIORS = ("constant-velocity", "zero")
 
 
 @dataclass(frozen=True, kw_only=True)
-class PipelineConfig:
+class PipelineConfig(CheckedSettings):
     """Names and options of a pipeline's parts.
 
     Attributes:
@@ -38,10 +38,11 @@ class PipelineConfig:
     fuser: str = "softmax"
     estimator_options: Mapping[str, Mapping[str, Any]] = field(default_factory=dict)
     fuser_options: Mapping[str, Any] = field(default_factory=dict)
-    prior: str = "constant-velocity"
+    prior: str = setting("constant-velocity", choices=PRIORS)
     dataset: str | None = None
 
     def __post_init__(self) -> None:
+        super().__post_init__()
         ests = self.estimators
         if isinstance(ests, str):
             ests = tuple(e.strip() for e in ests.split(",") if e.strip())
@@ -50,7 +51,6 @@ class PipelineConfig:
             raise ConfigError("a pipeline needs at least one estimator (--estimators)")
         if len(set(ests)) != len(ests):
             raise ConfigError(f"estimator names repeat: {list(ests)}")
-        check_choice("prior", self.prior, PRIORS)
         if self.dataset is not None:
             check_choice("dataset", self.dataset, preset_names())
         unknown = set(self.estimator_options) - set(ests)
