@@ -99,7 +99,9 @@ def test_sensor_and_split_options_come_from_the_dataclasses(capsys):
         value = getattr(SensorConfig(), opt.field)
         shown = f"{value:g}" if isinstance(value, float) else str(value)
         doc = " ".join(docs[opt.field].rstrip(".").replace("``", "").split())
-        assert f"{opt.flag} {opt.metavar} {doc} (default {shown})" in text
+        assert f"{opt.flag} {opt.metavar} {doc} (default {shown}" in text
+    # The range the sensor checks is said too, from the same declaration.
+    assert "--bins B range bins per row (default 3600; an integer >= 16)" in text
     with pytest.raises(SystemExit):  # choices come from the sensor's own list
         p.parse_args(["simulate", "--route", "wall", "--duration", "1", "--out", "x",
                       "--chirp", "sideways"])

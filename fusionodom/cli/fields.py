@@ -81,11 +81,16 @@ def add_field_options(
     """
     docs = field_docs(cls)
     hints = typing.get_type_hints(cls)
+    allowed = {f.name: f.metadata["allowed"] for f in dataclasses.fields(cls)
+               if "allowed" in f.metadata}
     base = cls() if defaults is None else defaults
     for opt in options:
         default = getattr(base, opt.field)
         kind = hints[opt.field]
         shown = f"{default:g}" if isinstance(default, float) else str(default)
+        if opt.field in allowed and allowed[opt.field].choices is None:
+            # The range the class checks (errors.setting), said where it is declared.
+            shown = f"{shown}; {allowed[opt.field].describe()}"
         group.add_argument(
             opt.flag,
             dest=opt.dest or opt.field,

@@ -102,7 +102,7 @@ class SensorConfig(CheckedSettings):
 
     option_label: ClassVar[str] = "sensor option"
 
-    num_azimuths: int = setting(navtech.AZIMUTHS, at_least=4, integer=True, note="even")
+    num_azimuths: int = setting(navtech.AZIMUTHS, at_least=4, integer=True)
     num_bins: int = setting(navtech.BINS, at_least=16, integer=True)
     bin_size_m: float = setting(navtech.BIN_SIZE_M, above=0)
     range_offset_m: float = navtech.RANGE_OFFSET_M
