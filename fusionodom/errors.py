@@ -97,9 +97,9 @@ class EstimateError(EstimatorError, ValueError):
 def check_positive(what: str, value: object, *, integer: bool = False) -> None:
     """Raise :class:`ConfigError` unless ``value`` is a finite number above zero.
 
-    The one check behind the many "must be positive" options (sensor, fusers,
-    environment): a ``bool`` is not a number here, and ``integer=True`` asks for an
-    integer (``int`` or a numpy integer).
+    The rule of a settings field declared ``setting(x, above=0)`` (:class:`Allowed`),
+    for a bare value (a function argument): a ``bool`` is not a number here, and
+    ``integer=True`` asks for an integer (``int`` or a numpy integer).
 
     Args:
         what: the option as the message names it, e.g. ``"sensor option num_bins"``.
@@ -156,7 +156,7 @@ class Allowed:
         optional: ``None`` is accepted too (the setting is then derived or off).
         choices: the allowed values (instead of a range), checked by
             :func:`check_choice`.
-        note: said after the range in the message, e.g. ``"0: off"``.
+        note: said after a range in the message and the help, e.g. ``"0: off"``.
     """
 
     at_least: float | None = None
