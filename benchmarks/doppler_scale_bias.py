@@ -483,17 +483,27 @@ def main() -> None:
             ap.add_argument(
                 "--moving-guard",
                 type=float,
-                default=0.0,
+                default=None,
                 metavar="DEG",
                 help="fit.moving_guard_deg: set aside the pairs within DEG of a moving "
-                "object's run of outliers (default 0: off, the estimator's default)",
+                "object's run of outliers (default: the estimator's, FitSettings.moving_guard_deg)",
+            ),
+            ap.add_argument(
+                "--ghost-guard",
+                type=int,
+                default=None,
+                metavar="BINS",
+                help="radial.ghost_2r_guard_bins: clear BINS either side of twice the range "
+                "of each strong return before the correlation (default: the estimator's; 0 off)",
             ),
         ),
     )
     cfg = DopplerConfig()
     if args.no_bearing_correction:
         cfg = replace(cfg, radial=replace(cfg.radial, beam_width_deg=0.0))
-    if args.moving_guard:
+    if args.ghost_guard is not None:
+        cfg = replace(cfg, radial=replace(cfg.radial, ghost_2r_guard_bins=args.ghost_guard))
+    if args.moving_guard is not None:
         cfg = replace(cfg, fit=replace(cfg.fit, moving_guard_deg=args.moving_guard))
     seeds = args.seeds if args.seeds else [args.seed]
     tag = " (no 2r ghosts)" if args.no_ghost_2r else ""

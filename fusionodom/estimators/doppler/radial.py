@@ -81,6 +81,15 @@ class RadialSettings(CheckedSettings):
             turns it off.
         counts_per_db: power scale of the polar rows (counts per dB; Navtech rows are
             0.5 dB per count), for the log power of the bearing correction.
+        ghost_2r_guard_bins: half-width (bins) of the range gate cleared at twice the
+            apparent range of each strong return of a row before the correlation, where
+            its ego double bounce lies (module docstring, "Ego double bounces"; 0: off).
+        ghost_2r_level_db: level of the ego double bounce relative to its target at
+            10 m (dB; it falls as ``r⁻²``; −22 dB is the simulator's model of a car).
+        ghost_2r_min_snr_db: a return seeds a 2r gate where its ghost would stand at
+            least this far above the row's median power (dB): only ghosts strong enough
+            to move a correlation peak are gated, since each gate also hides some of
+            the static scene.
     """
 
     min_range_m: float = 4.0
@@ -91,6 +100,9 @@ class RadialSettings(CheckedSettings):
     max_ambiguity: float = setting(0.9, above=0, at_most=1)
     beam_width_deg: float = setting(1.8, at_least=0, below=30, note="0: no bearing correction")
     counts_per_db: float = setting(2.0, above=0)
+    ghost_2r_guard_bins: int = setting(0, at_least=0, integer=True, note="0: off")
+    ghost_2r_level_db: float = -22.0
+    ghost_2r_min_snr_db: float = 12.0
 
     def __post_init__(self) -> None:
         super().__post_init__()
@@ -243,6 +255,89 @@ def _bearing_offsets(
     return out
 
 
+def _ghost_seeds(prof: NDArray, raw: NDArray, scan: RadarScan, lo: int, settings) -> NDArray:
+    """``(rows, n)`` bool: window bins at twice the apparent range of a row's strong returns.
+
+    A return of apparent range ``r`` has its ego double bounce at ``2r`` in the same row
+    (the chirp's range offset doubles with the range), ``ghost_2r_level_db −
+    20 log₁₀(r / 10 m)`` relative to it. A denoised return seeds a gate where that
+    level, added to its raw power, is ``ghost_2r_min_snr_db`` above the row's median
+    (mostly noise: the level the ghost lies on; the denoised value itself is measured
+    against a floor the return lifts, and under-reads it).
+    """
+    rows, n = prof.shape
+    bs, off = float(scan.bin_size_m), float(scan.range_offset_m)
+    r = off + (lo + np.arange(n) + 0.5) * bs  # apparent range of each window bin (m)
+    drop = settings.counts_per_db * (
+        settings.ghost_2r_level_db
+        - settings.ghost_2r_min_snr_db
+        - 20.0 * np.log10(np.maximum(r, 1e-3) / 10.0)
+    )
+    floor = np.median(raw, axis=1, keepdims=True)
+    row, j = np.nonzero((prof > 0) & (raw + drop[None, :] > floor))
+    g = np.rint((2.0 * r[j] - off) / bs - 0.5).astype(np.int64) - lo  # window bin of 2r
+    seeds = np.zeros((rows, n), bool)
+    ok = (g >= 0) & (g < n)
+    seeds[row[ok], g[ok]] = True
+    return seeds
+
+
+def _ghost_free_shifts(
+    prof: torch.Tensor,
+    raw: torch.Tensor,
+    scan: RadarScan,
+    lo: int,
+    first: NDArray[np.intp],
+    shift: NDArray[np.float64],
+    max_lag: int,
+    settings: RadialSettings,
+) -> tuple[NDArray[np.intp], tuple[NDArray, NDArray, NDArray]]:
+    """Re-measure the pairs whose rows have 2r ghost seeds with the ghosts gated out.
+
+    Pair k is ``prof`` rows ``first[k]`` (a) and ``first[k] + 1`` (b), ``shift[k]`` the
+    first pass's shift of b relative to a (bins). Static returns move by ``s`` from a to
+    b, a static target's ghost by ``2s``. The gate is one set of bins, translated by
+    ``s`` from a to b, so that at lags near ``s`` the static scene's correlation stays
+    symmetric (clearing each row at its own ``2r`` would translate the gates by ``2s``,
+    the ghost's lag, and pull the peak that way as the ghost did): in a's coordinates it
+    covers, around each seed ``c`` (a's seeds, and b's moved back by ``s``), the bins
+    from ``c + min(0, s) − m`` to ``c + max(0, s) + m``, ``m = ghost_2r_guard_bins``,
+    so it holds a's ghost at ``c`` and, translated, b's at ``c + 2s``.
+
+    Returns the indices of the re-measured pairs and their ``(shift, peak, second)``.
+    """
+    p = prof.numpy()
+    seeds = _ghost_seeds(p, raw.numpy(), scan, lo, settings)
+    has = seeds.any(axis=1)
+    k = np.flatnonzero(has[first] | has[first + 1])
+    if k.size == 0:
+        return k, (np.zeros(0), np.zeros(0), np.zeros(0))
+    n = p.shape[1]
+    fa = first[k]
+    s = np.rint(shift[k]).astype(np.int64)[:, None]
+    col = np.arange(n)[None, :]
+    # b's seeds in a's coordinates: a bin r of a corresponds to r + s of b.
+    tb = col + s
+    in_b = (tb >= 0) & (tb < n)
+    seed_a = seeds[fa] | (np.take_along_axis(seeds[fa + 1], np.clip(tb, 0, n - 1), 1) & in_b)
+    # Dilate each pair's seeds by [min(0, s) − m, max(0, s) + m] with a cumulative sum.
+    m = settings.ghost_2r_guard_bins
+    # Bin r is gated where a seed lies in [r − right, r + left].
+    left, right = m - np.minimum(s, 0), m + np.maximum(s, 0)
+    c = np.concatenate([np.zeros((k.size, 1), np.int64), np.cumsum(seed_a, 1)], 1)
+    hi_i = np.clip(col + left + 1, 0, n)
+    lo_i = np.clip(col - right, 0, n)
+    gate_a = np.take_along_axis(c, hi_i, 1) - np.take_along_axis(c, lo_i, 1) > 0
+    # b's gate is a's, translated by s: gate_b(r) = gate_a(r − s).
+    ta = col - s
+    gate_b = np.take_along_axis(gate_a, np.clip(ta, 0, n - 1), 1) & (ta >= 0) & (ta < n)
+    pair = np.empty((2 * k.size, n), np.float32)
+    pair[0::2] = np.where(gate_a, 0.0, p[fa])
+    pair[1::2] = np.where(gate_b, 0.0, p[fa + 1])
+    i = np.arange(k.size) * 2
+    return k, row_pair_shifts(torch.from_numpy(pair), i, i + 1, max_lag)
+
+
 def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasurements:
     """Measure ``u`` for every neighbouring up/down pair of ``scan`` (see module docstring)."""
     up, down = neighbour_pairs(scan)
@@ -264,6 +359,9 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     x = torch.from_numpy(scan.power[r0:r1, lo:hi].astype(np.float32))  # one pass, writable
     prof = denoise_profiles_tensor(x, settings.denoise)
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
+    if settings.ghost_2r_guard_bins > 0:
+        k, redo = _ghost_free_shifts(prof, x, scan, lo, first - r0, shift, max_lag, settings)
+        shift[k], peak[k], second[k] = redo
     oriented_as_rows = shift
     shift = np.where(first == up, shift, -shift)
     u = -shift * scan.bin_size_m / gain
