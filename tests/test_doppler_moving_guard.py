@@ -48,7 +48,7 @@ def test_guard_marks_runs_and_their_neighbours_only():
 
 def test_guard_removes_the_edge_bias_of_a_following_car():
     az, u, t = _measurements(edge_mix=0.15)
-    plain = fit_body_velocity(az, u, t, FitSettings())
+    plain = fit_body_velocity(az, u, t, FitSettings(moving_guard_deg=0.0))
     guarded = fit_body_velocity(az, u, t, FitSettings(moving_guard_deg=4.0))
     # Without the guard the six mixed edge rows (|u| 15 % low at the rear) pull v_x low
     # (by about 15 mm/s here); with it the fit is unbiased to its noise (≈ 1.6 mm/s).
@@ -62,7 +62,7 @@ def test_guard_changes_nothing_without_a_moving_object():
     az, u, t = _measurements(edge_mix=0.0)
     u[172:189] = V[0] * np.cos(az[172:189]) + V[1] * np.sin(az[172:189])
     u[50] = 3.0  # one bad peak: no run
-    plain = fit_body_velocity(az, u, t, FitSettings())
+    plain = fit_body_velocity(az, u, t, FitSettings(moving_guard_deg=0.0))
     guarded = fit_body_velocity(az, u, t, FitSettings(moving_guard_deg=4.0))
     np.testing.assert_array_equal(guarded.v, plain.v)
     assert guarded.inliers == plain.inliers

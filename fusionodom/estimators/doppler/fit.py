@@ -49,7 +49,8 @@ class FitSettings(CheckedSettings):
         seed: RANSAC random seed.
         moving_guard_deg: also set aside the RANSAC inliers within this many degrees
             of azimuth of a moving object, i.e. of a run of at least
-            ``moving_min_run`` consecutive outliers (0, the default: off). A moving
+            ``moving_min_run`` consecutive outliers (0: off; default 4°, chosen on
+            development logs). A moving
             object's rows are outliers, but the rows at its edges mix its return with
             the static scene's and read a radial velocity between the two, inside the
             inlier threshold: a chase car 14 m behind pulls the wall's U-turns low
@@ -66,7 +67,7 @@ class FitSettings(CheckedSettings):
     max_condition: float = 1e4
     correlation_factor: float = setting(1.0, at_least=1)
     seed: int = 0
-    moving_guard_deg: float = setting(0.0, at_least=0)
+    moving_guard_deg: float = setting(4.0, at_least=0, note="0: off")
     moving_min_run: int = setting(3, above=0, integer=True)
 
 

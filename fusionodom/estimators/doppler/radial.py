@@ -41,6 +41,19 @@ bins with the pair's correlation weights ``a(r) b(r + s)``. The pair's measureme
 attributed to ``α + δ̄`` (:attr:`RadialMeasurements.bearing_offset_rad`).
 ``σ_b² = σ₁²/2 + Δα²/12``: two one-way Gaussian patterns of σ₁ = FWHM / 2.355 and the
 row's dwell (a boxcar of one azimuth step Δα).
+
+**Ego double bounces.** A surface square to the beam can return a second time via the
+ego vehicle (target → car → target → radar): a ghost at twice the range, which moves
+with twice the closing speed, so between the pair's rows it shifts by ``2Δr`` where the
+static scene shifts by ``Δr``; its correlation lobe at twice the lag pulls the peak
+towards ``2u`` (in the simulator: parked cars' fronts and backs in the wall route's
+U-turns). With ``ghost_2r_guard_bins > 0`` the pairs whose rows hold a return strong
+enough for its ghost to matter are correlated a second time with a range gate cleared
+at the ghost: a row's ghost of a return at apparent range ``r`` lies at exactly ``2r``
+(the chirp's offset doubles with the range), and the gate is one set of bins,
+translated by the first pass's shift from one row to the other, so that it hides the
+ghosts of both rows without moving the static scene's peak (clearing each row at its
+own ``2r`` would translate the gates by ``2Δr`` and pull the peak as the ghost does).
 """
 
 from __future__ import annotations
@@ -100,7 +113,7 @@ class RadialSettings(CheckedSettings):
     max_ambiguity: float = setting(0.9, above=0, at_most=1)
     beam_width_deg: float = setting(1.8, at_least=0, below=30, note="0: no bearing correction")
     counts_per_db: float = setting(2.0, above=0)
-    ghost_2r_guard_bins: int = setting(0, at_least=0, integer=True, note="0: off")
+    ghost_2r_guard_bins: int = setting(2, at_least=0, integer=True, note="0: off")
     ghost_2r_level_db: float = -22.0
     ghost_2r_min_snr_db: float = 12.0
 
