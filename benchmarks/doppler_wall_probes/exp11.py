@@ -2,7 +2,7 @@
 """The moving-object guard of the velocity fit on the wall's scans (no 2r ghosts).
 
 Renders the selected scans once (default sensor, chase car on, or ``nochase``) and fits
-each with ``FitSettings.moving_guard_deg`` = 0 (the default) and the given guards.
+each with ``FitSettings.moving_guard_deg`` = 0 (off; the default was 0 until session 7, now 4) and the given guards.
 Usage: ``python exp11.py SEED [turn|straight] GUARDS [nochase] [EVERY]``, GUARDS e.g. ``2,4,8``.
 """
 
