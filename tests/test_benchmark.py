@@ -362,3 +362,22 @@ def test_cpu_profile_budget_is_epochs_not_wall_clock():
                                  ("dave", config.dave_overrides))
     }
     assert epochs == {"mask:no-doppler-200": 3, "dave": 16}
+
+
+def test_evaluate_keys_hold_the_resolved_defaults():
+    """A changed library default (not only a changed option) makes another task."""
+    from fusionodom import create_estimator
+    from fusionodom.estimators.learned.checkpoint import as_plain
+
+    plan = plan_benchmark(tiny_config(learned=False))
+    evaluates = [t for t in TaskGraph(plan.roots) if t.kind == "evaluate"]
+    resolved = evaluates[0].params["resolved"]
+    doppler_rows = [name for name, r in resolved.items() if "doppler" in r]
+    assert doppler_rows and all(
+        resolved[n]["doppler"] == as_plain(create_estimator("doppler").config)
+        for n in doppler_rows
+    )
+    # The row's options are in the resolved config, defaults filled in around them.
+    correlative = next(r["correlative"] for r in resolved.values() if "correlative" in r)
+    assert (correlative["cart_pixels"], correlative["cart_resolution_m"]) == (64, 0.5)
+    assert correlative["matcher"] == as_plain(create_estimator("correlative").config.matcher)

@@ -15,6 +15,8 @@ log (path, scan count, first and last timestamp: what its key hashes).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -182,8 +184,37 @@ def _evaluate_task(
         },
         "step": config.step,
     }
+    # The resolved configs are hashed too: a changed library default (a Doppler fit
+    # setting, say) is another task, not a stale result under the same key.
+    params["resolved"] = {r.name: _resolved(params["rows"][r.name]["pipeline"], r) for r in rows}
     deps = {"log": log, **{role: models[role] for r in rows for role in r.models.values()}}
     return Task("evaluate", params, deps, label=label, cpus=1.0)
+
+
+def _resolved(pipeline: Mapping[str, Any], row: Row) -> dict[str, Any]:
+    """A row's estimator and fuser configs with every default filled in, as plain data.
+
+    Estimators with a trained model are left out: their training task's key holds
+    their config.
+    """
+    out = {}
+    for name in pipeline["estimators"]:
+        if name not in row.models:
+            opts = json.dumps(pipeline["estimator_options"].get(name, {}), sort_keys=True)
+            out[name] = _plain_config("estimator", name, opts)
+    out["fuser"] = _plain_config(
+        "fuser", pipeline["fuser"], json.dumps(pipeline["fuser_options"], sort_keys=True)
+    )
+    return out
+
+
+@functools.lru_cache(maxsize=64)
+def _plain_config(kind: str, name: str, options_json: str) -> Any:
+    from fusionodom.estimators.learned.checkpoint import as_plain
+    from fusionodom.registry import create_estimator, create_fuser
+
+    make = create_estimator if kind == "estimator" else create_fuser
+    return as_plain(make(name, **json.loads(options_json)).config)
 
 
 def _sim_logs(config: BenchmarkConfig, seed: int) -> dict[str, list[tuple[PlannedLog, Task]]]:
