@@ -131,7 +131,9 @@ def test_pair_mirror_flips_both_images_and_the_labels(tmp_path):
 
 
 def test_training_images_are_de_skewed_as_at_inference(tmp_path):
-    lg = RadarLog(tiny_log(tmp_path / "d", seed=24))
+    # The campus: on the tiny sensor's tunnel (128 azimuths) the default Doppler fit,
+    # moving-object guard included, keeps under 20 inliers and is invalid.
+    lg = RadarLog(tiny_log(tmp_path / "d", seed=24, route="campus"))
     cc = CorrelativeConfig(mode="2-channel-doppler", cart_pixels=64, cart_resolution_m=0.5,
                            deskew=DeskewSettings(refine=False))
     k = 3
@@ -139,6 +141,7 @@ def test_training_images_are_de_skewed_as_at_inference(tmp_path):
     # Reference: the scan's own Doppler velocity, and the yaw rate of the last pair the
     # estimator would have estimated before imaging scan k (k−2 → k−1), from the truth.
     fit_ = scan_velocity(lg[k], DopplerConfig())
+    assert fit_.valid, fit_.reason  # else the estimator falls back to the previous twist
     dt = (int(lg.timestamps[k - 1]) - int(lg.timestamps[k - 2])) * 1e-6
     w = se2_log(lg.gt_relative(k - 1))[2] / dt
     want = scan_image(lg[k], cc, np.array([fit_.v[0], fit_.v[1], w]))
