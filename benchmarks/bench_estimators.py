@@ -166,13 +166,25 @@ def bench_doppler(repeats: int) -> None:
     s0 = render_scan(sc, (0, 0, 0), seed=0, **kw)
     s1 = render_scan(sc, (3, 0.2, 0), seed=1, t0=1_600_000_000_250_000, **kw)
     cfg = DopplerConfig()
-    runs = []
+    # The same fit without the two guards (moving objects, 2r ghosts), timed side by
+    # side (alternating, CPU time of this process) for what the guards cost.
+    bare = DopplerConfig(
+        radial=dataclasses.replace(cfg.radial, ghost_2r_guard_bins=0),
+        fit=dataclasses.replace(cfg.fit, moving_guard_deg=0.0),
+    )
+    runs, cpu, cpu_bare = [], [], []
     scan_velocity(s0, cfg)
+    scan_velocity(s0, bare)
     for _ in range(repeats * 5):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         scan_velocity(s0, cfg)
         runs.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
+        c0 = time.process_time()
+        scan_velocity(s0, bare)
+        cpu_bare.append(time.process_time() - c0)
     t_scan, t_min = statistics.median(runs), min(runs)
+    c_med, c_bare = statistics.median(cpu), statistics.median(cpu_bare)
 
     def pair():
         # Fresh scan objects: the per-scan store shared by the estimators (keyed by
@@ -186,6 +198,10 @@ def bench_doppler(repeats: int) -> None:
     print(
         f"  per scan (radial velocities + fit): median {t_scan * 1e3:.1f} ms, "
         f"fastest {t_min * 1e3:.1f} ms of {len(runs)}  (target < 20 ms)"
+    )
+    print(
+        f"  CPU per scan, default {c_med * 1e3:.1f} ms against {c_bare * 1e3:.1f} ms without "
+        f"the moving-object guard and the 2r ghost gate ({c_med / c_bare:.2f}×, alternating)"
     )
     print(f"  per pair with both scans uncached:  {t_pair * 1e3:.1f} ms")
     print(
