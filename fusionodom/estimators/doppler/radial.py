@@ -268,6 +268,19 @@ def _bearing_offsets(
     return out
 
 
+def _row_medians(raw: NDArray) -> NDArray[np.float32]:
+    """``np.median(raw.astype(np.float32), axis=1)``, partitioning ``raw`` as it is.
+
+    A scan's powers are uint8: partitioning them in place of a float32 copy gives the
+    same two middle values at half the cost.
+    """
+    n = raw.shape[1]
+    if n == 0:
+        return np.median(raw.astype(np.float32), axis=1)
+    mid = np.partition(raw, [(n - 1) // 2, n // 2], axis=1)
+    return (mid[:, (n - 1) // 2].astype(np.float32) + mid[:, n // 2]) / np.float32(2)
+
+
 def _ghost_seeds(prof: NDArray, raw: NDArray, scan: RadarScan, lo: int, settings) -> NDArray:
     """``(rows, n)`` bool: window bins at twice the apparent range of a row's strong returns.
 
@@ -286,7 +299,7 @@ def _ghost_seeds(prof: NDArray, raw: NDArray, scan: RadarScan, lo: int, settings
         - settings.ghost_2r_min_snr_db
         - 20.0 * np.log10(np.maximum(r, 1e-3) / 10.0)
     )
-    floor = np.median(raw, axis=1, keepdims=True)
+    floor = _row_medians(raw)[:, None]
     row, j = np.nonzero((prof > 0) & (raw + drop[None, :] > floor))
     g = np.rint((2.0 * r[j] - off) / bs - 0.5).astype(np.int64) - lo  # window bin of 2r
     seeds = np.zeros((rows, n), bool)
@@ -295,9 +308,20 @@ def _ghost_seeds(prof: NDArray, raw: NDArray, scan: RadarScan, lo: int, settings
     return seeds
 
 
+def _intervals(
+    row: NDArray[np.intp], lo: NDArray[np.intp], hi: NDArray[np.intp], rows: int, n: int
+) -> NDArray[np.bool_]:
+    """``(rows, n)`` bool, true in bins ``lo[i] … hi[i]`` of row ``row[i]`` (empty if lo > hi)."""
+    ok = lo <= hi
+    w = n + 1
+    start = np.bincount(row[ok] * w + lo[ok], minlength=rows * w)
+    end = np.bincount(row[ok] * w + hi[ok] + 1, minlength=rows * w)
+    return (np.cumsum((start - end).reshape(rows, w), axis=1)[:, :n]) > 0
+
+
 def _ghost_free_shifts(
     prof: torch.Tensor,
-    raw: torch.Tensor,
+    raw: NDArray[np.uint8],
     scan: RadarScan,
     lo: int,
     first: NDArray[np.intp],
@@ -320,30 +344,30 @@ def _ghost_free_shifts(
     Returns the indices of the re-measured pairs and their ``(shift, peak, second)``.
     """
     p = prof.numpy()
-    seeds = _ghost_seeds(p, raw.numpy(), scan, lo, settings)
+    seeds = _ghost_seeds(p, raw, scan, lo, settings)
     has = seeds.any(axis=1)
     k = np.flatnonzero(has[first] | has[first + 1])
     if k.size == 0:
         return k, (np.zeros(0), np.zeros(0), np.zeros(0))
     n = p.shape[1]
     fa = first[k]
-    s = np.rint(shift[k]).astype(np.int64)[:, None]
-    col = np.arange(n)[None, :]
-    # b's seeds in a's coordinates: a bin r of a corresponds to r + s of b.
-    tb = col + s
-    in_b = (tb >= 0) & (tb < n)
-    seed_a = seeds[fa] | (np.take_along_axis(seeds[fa + 1], np.clip(tb, 0, n - 1), 1) & in_b)
-    # Dilate each pair's seeds by [min(0, s) − m, max(0, s) + m] with a cumulative sum.
+    s = np.rint(shift[k]).astype(np.intp)
     m = settings.ghost_2r_guard_bins
-    # Bin r is gated where a seed lies in [r − right, r + left].
-    left, right = m - np.minimum(s, 0), m + np.maximum(s, 0)
-    c = np.concatenate([np.zeros((k.size, 1), np.int64), np.cumsum(seed_a, 1)], 1)
-    hi_i = np.clip(col + left + 1, 0, n)
-    lo_i = np.clip(col - right, 0, n)
-    gate_a = np.take_along_axis(c, hi_i, 1) - np.take_along_axis(c, lo_i, 1) > 0
-    # b's gate is a's, translated by s: gate_b(r) = gate_a(r − s).
-    ta = col - s
-    gate_b = np.take_along_axis(gate_a, np.clip(ta, 0, n - 1), 1) & (ta >= 0) & (ta < n)
+    # Seeds in a's coordinates: a's own, and b's moved back by s (b's bin j is a's j − s).
+    ka, ca = np.nonzero(seeds[fa])
+    kb, cb = np.nonzero(seeds[fa + 1])
+    cb = cb - s[kb]
+    inside = (cb >= 0) & (cb < n)
+    kk = np.concatenate([ka, kb[inside]])
+    cc = np.concatenate([ca, cb[inside]])
+    # A seed at c gates a's bins [c − left, c + right], left = m − min(s, 0) and
+    # right = m + max(s, 0); b's gate is a's, translated by s (both within the row).
+    lo_a = np.maximum(cc - (m - np.minimum(s[kk], 0)), 0)
+    hi_a = np.minimum(cc + m + np.maximum(s[kk], 0), n - 1)
+    gate_a = _intervals(kk, lo_a, hi_a, k.size, n)
+    gate_b = _intervals(
+        kk, np.maximum(lo_a + s[kk], 0), np.minimum(hi_a + s[kk], n - 1), k.size, n
+    )
     pair = np.empty((2 * k.size, n), np.float32)
     pair[0::2] = np.where(gate_a, 0.0, p[fa])
     pair[1::2] = np.where(gate_b, 0.0, p[fa + 1])
@@ -373,7 +397,8 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     prof = denoise_profiles_tensor(x, settings.denoise)
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
     if settings.ghost_2r_guard_bins > 0:
-        k, redo = _ghost_free_shifts(prof, x, scan, lo, first - r0, shift, max_lag, settings)
+        raw = scan.power[r0:r1, lo:hi]
+        k, redo = _ghost_free_shifts(prof, raw, scan, lo, first - r0, shift, max_lag, settings)
         shift[k], peak[k], second[k] = redo
     oriented_as_rows = shift
     shift = np.where(first == up, shift, -shift)
