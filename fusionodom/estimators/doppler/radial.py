@@ -299,12 +299,18 @@ def _ghost_seeds(prof: NDArray, raw: NDArray, scan: RadarScan, lo: int, settings
         - settings.ghost_2r_min_snr_db
         - 20.0 * np.log10(np.maximum(r, 1e-3) / 10.0)
     )
-    floor = _row_medians(raw)[:, None]
-    row, j = np.nonzero((prof > 0) & (raw + drop[None, :] > floor))
-    g = np.rint((2.0 * r[j] - off) / bs - 0.5).astype(np.int64) - lo  # window bin of 2r
+    g = np.rint((2.0 * r - off) / bs - 0.5).astype(np.int64) - lo  # window bin of 2r
     seeds = np.zeros((rows, n), bool)
-    ok = (g >= 0) & (g < n)
-    seeds[row[ok], g[ok]] = True
+    # Only returns whose 2r lies in the window can seed (g grows with the bin: a span).
+    src = np.flatnonzero((g >= 0) & (g < n))
+    if src.size == 0:
+        return seeds
+    j0, j1 = int(src[0]), int(src[-1]) + 1
+    floor = _row_medians(raw)[:, None]
+    row, j = np.nonzero(
+        (prof[:, j0:j1] > 0) & (raw[:, j0:j1] + drop[None, j0:j1] > floor)
+    )
+    seeds[row, g[j + j0]] = True
     return seeds
 
 
