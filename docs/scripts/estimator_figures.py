@@ -27,8 +27,11 @@ sys.path.insert(0, str(ROOT / "tests"))
 from synthetic_radar import Scene, render_scan, rich_scene, tunnel_scene  # noqa: E402
 
 from fusionodom.estimators.correlative import CorrelativeEstimator, scan_image  # noqa: E402
-from fusionodom.estimators.doppler import DopplerConfig, scan_velocity  # noqa: E402
-from fusionodom.estimators.doppler import radial_velocities  # noqa: E402
+from fusionodom.estimators.doppler import (  # noqa: E402
+    DopplerConfig,
+    radial_velocities,  # noqa: E402
+    scan_velocity,
+)
 from fusionodom.io import RadarLog  # noqa: E402
 
 T0 = 1_600_000_000_000_000
