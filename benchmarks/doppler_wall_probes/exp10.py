@@ -14,9 +14,9 @@ import sys
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 import numpy as np
-from wallscans import render
+from wallscans import nan_se, render, vx_errors_mm_s
 
-from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
+from fusionodom.estimators.doppler import DopplerConfig
 from fusionodom.sim import SensorConfig, build_route
 from fusionodom.sim.routes import RouteOptions
 
@@ -42,15 +42,9 @@ scenes = {"nochase": build_route("wall", duration_s=60.0, seed=seed, options=Rou
 dcfg = DopplerConfig()
 res = {}
 for v in variants:
-    e = []
-    for scan, truth in render(scenes.get(v, scene), cfgs[v], seed, ks):
-        f = scan_velocity(scan, dcfg)
-        e.append(1e3 * (f.v[0] - truth.velocity[0]) if f.valid else np.nan)
-    res[v] = np.array(e)
+    res[v] = vx_errors_mm_s(render(scenes.get(v, scene), cfgs[v], seed, ks), dcfg)
 
-
-def se(x):
-    return np.nanstd(x, ddof=1) / np.sqrt(np.sum(np.isfinite(x)))
+se = nan_se
 
 
 vx = bv[ks, 0].mean()

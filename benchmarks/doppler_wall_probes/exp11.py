@@ -11,7 +11,7 @@ import sys
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 import numpy as np
-from wallscans import render
+from wallscans import nan_se, render
 
 from fusionodom.estimators.doppler import DopplerConfig, FitSettings, scan_velocity
 from fusionodom.sim import SensorConfig, build_route
@@ -39,9 +39,7 @@ for g in guards:
         inl.append(f.inliers)
     res[g] = (np.array(e), np.mean(inl))
 
-
-def se(x):
-    return np.nanstd(x, ddof=1) / np.sqrt(np.sum(np.isfinite(x)))
+se = nan_se
 
 
 vx = bv[ks, 0].mean()

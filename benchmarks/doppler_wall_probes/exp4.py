@@ -6,10 +6,10 @@ import sys
 
 sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
 import numpy as np
-from wallscans import render
+from wallscans import nan_se, render, vx_errors_mm_s
 
 import fusionodom.sim.artefacts as art
-from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
+from fusionodom.estimators.doppler import DopplerConfig
 from fusionodom.sim import SensorConfig, build_route
 from fusionodom.sim.artefacts import ArtefactSettings
 
@@ -80,15 +80,9 @@ dcfg = DopplerConfig()
 res = {}
 for v in variants:
     art.add_artefacts = patched_add if v == "edge" else orig_add
-    e = []
-    for scan, truth in render(scene, cfgs[v], seed, ks):
-        f = scan_velocity(scan, dcfg)
-        e.append(1e3 * (f.v[0] - truth.velocity[0]) if f.valid else np.nan)
-    res[v] = np.array(e)
+    res[v] = vx_errors_mm_s(render(scene, cfgs[v], seed, ks), dcfg)
 
-
-def se(x):
-    return np.nanstd(x, ddof=1) / np.sqrt(np.sum(np.isfinite(x)))
+se = nan_se
 
 
 for v, e in res.items():

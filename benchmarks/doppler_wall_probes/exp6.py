@@ -7,7 +7,10 @@ from dataclasses import replace
 
 import numpy as np
 
-from fusionodom.estimators.doppler import DopplerConfig, scan_velocity
+sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+from wallscans import nan_se, vx_errors_mm_s
+
+from fusionodom.estimators.doppler import DopplerConfig
 
 base = DopplerConfig()
 R = base.radial
@@ -31,15 +34,9 @@ else:
         items += st if src == "straight" else asis
 res = {}
 for nm in names:
-    e = []
-    for sc, tr in items:
-        f = scan_velocity(sc, variants[nm])
-        e.append(1e3 * (f.v[0] - tr.velocity[0]) if f.valid else np.nan)
-    res[nm] = np.array(e)
+    res[nm] = vx_errors_mm_s(items, variants[nm])
 
-
-def se(x):
-    return np.nanstd(x, ddof=1) / np.sqrt(np.sum(np.isfinite(x)))
+se = nan_se
 
 
 for nm, e in res.items():

@@ -42,3 +42,19 @@ if __name__ == "__main__":
     tag = "ghost" if ghost else "noghost"
     with open(f"/tmp/hwall_wall_{seed}_{dur:g}_{tag}.pkl", "wb") as f:
         pickle.dump({"ks": ks, "items": items}, f)
+
+
+def vx_errors_mm_s(items, cfg):
+    """Each ``(scan, truth)``'s fitted v_x minus the truth (mm/s); NaN where the fit is invalid."""
+    from fusionodom.estimators.doppler import scan_velocity
+
+    e = []
+    for scan, truth in items:
+        f = scan_velocity(scan, cfg)
+        e.append(1e3 * (f.v[0] - truth.velocity[0]) if f.valid else np.nan)
+    return np.array(e)
+
+
+def nan_se(x):
+    """Standard error of the mean of the finite values of ``x``."""
+    return np.nanstd(x, ddof=1) / np.sqrt(np.sum(np.isfinite(x)))
