@@ -77,9 +77,10 @@ VARIANTS: dict[str, dict] = {
         deskew=DeskewSettings(lookahead=0, refine_min_yaw_rate_deg_s=0.0)
     ),
     "default, preview without refine": dict(deskew=DeskewSettings(refine=False)),
-    # 24–26: the grid at the same 256 px (same cost): a shorter range, finer pixels.
-    "default, 48 m range (256 px at 0.375 m/px)": dict(max_range_m=48.0),
-    "default, 40 m range (256 px at 0.3125 m/px)": dict(max_range_m=40.0),
+    # 24–26: the grid at 256 px (the default until session 8): a shorter range, finer
+    # pixels; and 384 px (the default since session 8).
+    "default, 48 m range (256 px at 0.375 m/px)": dict(cart_pixels=256, max_range_m=48.0),
+    "default, 40 m range (256 px at 0.3125 m/px)": dict(cart_pixels=256, max_range_m=40.0),
     "default, 384 px at 0.333 m/px": dict(cart_pixels=384),
     # 27–29: the per-range background quantile over azimuth (0.5: the median).
     "default, background median (quantile 0.5)": dict(
@@ -116,6 +117,8 @@ VARIANTS: dict[str, dict] = {
             background_range_window_m=8.0, background_range_cap_quantile=0.75
         ),
     ),
+    # 36: the grid of sessions 1–7.
+    "default, 256 px at 0.5 m/px (the default until session 8)": dict(cart_pixels=256),
 }
 
 

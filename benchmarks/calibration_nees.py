@@ -5,6 +5,9 @@ scores their (mean, σ) against the true relative pose with
 :func:`fusionodom.metrics.calibration` (NEES 1 = calibrated, > 1 over-confident).
 
     python benchmarks/calibration_nees.py --routes tunnel campus mixed wall --duration 20
+
+``--correlative KEY=VALUE`` (repeatable) scores a non-default matcher, e.g.
+``--correlative cart_pixels=512``.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ sys.path.insert(0, str(ROOT))
 
 from fusionodom import create_estimator  # noqa: E402
 from fusionodom.core.estimate import UNOBSERVED_THRESHOLD  # noqa: E402
+from fusionodom.core.options import parse_assignment  # noqa: E402
 from fusionodom.estimators.base import estimate_pair  # noqa: E402
 from fusionodom.geometry import log as se2_log  # noqa: E402
 from fusionodom.metrics import calibration  # noqa: E402
@@ -57,7 +61,18 @@ def route_arguments(description: str, extra=None) -> argparse.Namespace:
     ap.add_argument("--duration", type=float, default=20.0)
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--cache", type=Path, default=None, help="keep simulated scans here")
+    add_correlative_option(ap)
     return ap.parse_args()
+
+
+def add_correlative_option(ap: argparse.ArgumentParser) -> None:
+    """``--correlative KEY=VALUE``, repeatable: an option of the correlative estimator."""
+    ap.add_argument(
+        "--correlative", action="append", default=[], type=parse_assignment,
+        metavar="KEY=VALUE",
+        help="an option of the correlative estimator, repeatable, dotted for nested "
+        "settings: cart_pixels=512, covariance_temperature=0.003 (default: none)",
+    )  # fmt: skip
 
 
 def main() -> None:
@@ -67,7 +82,8 @@ def main() -> None:
     for route in args.routes:
         items = simulated(route, args.duration, args.seed, args.cache)
         for name in ("correlative", "doppler"):
-            est = create_estimator(name)
+            options = dict(args.correlative) if name == "correlative" else {}
+            est = create_estimator(name, **options)
             mu, sd, gt = [], [], []
             for k in range(1, len(items)):
                 nxt = items[k + 1][0] if k + 1 < len(items) else None

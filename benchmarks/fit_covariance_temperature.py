@@ -13,6 +13,8 @@ inside [0.5, 2]; the tunnel and the open link are not matcher territory.
 
     python benchmarks/fit_covariance_temperature.py --route mixed --duration 90 --seed 11 \
         --taus 0.001 0.0015 0.002 0.003
+
+``--correlative KEY=VALUE`` fits another matcher (``--correlative cart_pixels=512``).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from tqdm.auto import tqdm
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from calibration_nees import simulated  # noqa: E402
+from calibration_nees import add_correlative_option, simulated  # noqa: E402
 from fusion_by_section import section_kinds  # noqa: E402
 
 from fusionodom import create_estimator  # noqa: E402
@@ -52,13 +54,14 @@ def main() -> None:
         help="candidate τ_p values (default 0.001 0.0015 0.002 0.003)",
     )  # fmt: skip
     ap.add_argument("--cache", type=Path, default=None, help="keep simulated scans here")
+    add_correlative_option(ap)
     args = ap.parse_args()
     items = simulated(args.route, args.duration, args.seed, args.cache)
     kind = section_of_pairs(items, args.route, args.duration, args.seed)
     gt = np.array([t.relative for _, t in items[1:]])
     print("| τ_p | section | frames | t_x NEES | t_x in 2σ | t_x RMS (m) | median σ_x (m) |")
     print("|---:|---|---:|---:|---:|---:|---:|")
-    est = create_estimator("correlative")
+    est = create_estimator("correlative", **dict(args.correlative))
     temperature = est.config.matcher.temperature
     mu = np.full((len(items) - 1, 3), np.nan)
     grids: list = [None] * (len(items) - 1)

@@ -380,4 +380,5 @@ def test_evaluate_keys_hold_the_resolved_defaults():
     # The row's options are in the resolved config, defaults filled in around them.
     correlative = next(r["correlative"] for r in resolved.values() if "correlative" in r)
     assert (correlative["cart_pixels"], correlative["cart_resolution_m"]) == (64, 0.5)
-    assert correlative["matcher"] == as_plain(create_estimator("correlative").config.matcher)
+    same_grid = create_estimator("correlative", cart_pixels=64, cart_resolution_m=0.5)
+    assert correlative["matcher"] == as_plain(same_grid.config.matcher)

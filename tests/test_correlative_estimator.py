@@ -58,12 +58,13 @@ def test_recovers_motion_up_to_3_m_and_5_deg_at_quarter_metre_pixels():
 
 
 def test_tunnel_gives_a_flat_low_confidence_volume_along_the_track():
-    rich_est = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL)
+    # 256 px at 0.25 m/px: the ±32 m image the scenes are drawn for.
+    rich_est = CorrelativeEstimator(cart_pixels=256, cart_resolution_m=0.25, deskew=STILL)
     move = (2.0, 0.2, np.deg2rad(0.5))
     a, b = pair(rich_scene(5), (0, 0, 0), move)
     rich = rich_est.estimate(a, b)
     a, b = pair(tunnel_scene(), (0, 0, 0), move)
-    tun = CorrelativeEstimator(cart_resolution_m=0.25, deskew=STILL).estimate(a, b)
+    tun = CorrelativeEstimator(cart_pixels=256, cart_resolution_m=0.25, deskew=STILL).estimate(a, b)
     assert rich.valid and tun.valid
     # Feature-rich: sharp and right.
     assert abs(rich.mean[0] - 2.0) < 0.05 and rich.std[0] < 0.15
@@ -101,7 +102,7 @@ def test_input_modes(mode):
     kw = dict(chirp="odd_up", body_velocity=(6.0, 0.0))
     a, b = pair(rich_scene(7), (0, 0, 0), (1.5, 0.3, 0.02), **kw)
     est = CorrelativeEstimator(
-        mode=mode, cart_resolution_m=0.25, deskew=DeskewSettings(enabled=False)
+        mode=mode, cart_pixels=256, cart_resolution_m=0.25, deskew=DeskewSettings(enabled=False)
     )
     img = scan_image(a, est.config)
     assert img.shape == ((2 if mode == "2-channel-doppler" else 1), 256, 256)
@@ -140,7 +141,9 @@ def test_mask_hook_callable_and_module():
         m[..., :128, :] = 1.0  # the forward half only
         return m
 
-    e = CorrelativeEstimator(cart_resolution_m=0.25, mask=keep_front, deskew=STILL).estimate(a, b)
+    e = CorrelativeEstimator(
+        cart_pixels=256, cart_resolution_m=0.25, mask=keep_front, deskew=STILL
+    ).estimate(a, b)
     assert seen == [(1, 1, 256, 256)] * 2  # once per scan
     assert e.valid and np.abs(e.mean[:2] - [1.2, 0.4]).max() < 0.1
 

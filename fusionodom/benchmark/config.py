@@ -138,10 +138,13 @@ def _scan_matching(profile: str) -> dict[str, Any]:
     from its own Doppler fit (``velocity_source="auto"``); the paper's ``raw`` and mask
     baselines use no Doppler, so they de-skew with the matcher's own previous estimate.
     """
+    # τ_p as fitted for the matcher at 0.5 m/px (docs/results.md): the estimator's
+    # default (0.0015) is fitted at its own finer default grid.
     if profile == "paper":
         return {
             "cart_pixels": 255,
             "cart_resolution_m": 0.5,
+            "covariance_temperature": 0.002,
             "deskew": {"velocity_source": "previous"},
         }
     # With the refine pass (the estimator's default, and the cpu mask profile's):
@@ -151,6 +154,7 @@ def _scan_matching(profile: str) -> dict[str, Any]:
     return {
         "cart_pixels": 128,
         "cart_resolution_m": 0.5,
+        "covariance_temperature": 0.002,
         "deskew": {"velocity_source": "previous"},
     }
 

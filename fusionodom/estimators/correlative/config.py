@@ -56,8 +56,12 @@ class CorrelativeConfig(CheckedSettings):
         cart_pixels: Cartesian image size (pixels, square).
         max_range_m: usable range (m); with ``cart_resolution_m`` unset, the resolution
             is chosen so that this range fits the image: ``2·max_range_m / cart_pixels``
-            (64 m: 0.5 m/px at 256 px; on simulated RDD-like logs this range matched
-            better than 32 m at 0.25 m/px, which sees less structure).
+            (64 m: 0.333 m/px at the default 384 px; on simulated RDD-like logs this
+            range matched better than 32 m at 0.25 m/px, which sees less structure). The
+            default grid was 256 px (0.5 m/px) until the eighth session; 384 px is the
+            coarsest of 256, 384 and 512 px that met issue 12's per-frame targets on the
+            development logs (``docs/estimators.md``, "Eighth session"), at about 1.7×
+            the matcher's CPU time.
         cart_resolution_m: Cartesian resolution (m/pixel); overrides ``max_range_m``.
         antialias_range: average range bins over one Cartesian pixel before the
             polar → Cartesian conversion (a 4 cm bin is much finer than a pixel; without
@@ -80,14 +84,15 @@ class CorrelativeConfig(CheckedSettings):
             peaks uses the matcher's ``temperature``); fitted to t_x NEES in [0.5, 2]
             on the campus and car-park sections of a simulated training log (mixed
             route, seed 11; ``benchmarks/fit_covariance_temperature.py``,
-            ``docs/results.md``): 0.002 for the default matcher (one-scan lookahead
-            de-skew, median background).
+            ``docs/results.md``): 0.0015 for the default matcher (384 px, one-scan
+            lookahead de-skew, median background); 0.002 for the same matcher at
+            0.5 m/px (the benchmark's grids pin it).
     """
 
     option_label: ClassVar[str] = "correlative option"
 
     mode: str = setting("full-scan", choices=CORRELATIVE_MODES)
-    cart_pixels: int = setting(256, at_least=16, integer=True)
+    cart_pixels: int = setting(384, at_least=16, integer=True)
     max_range_m: float = setting(64.0, above=0)
     cart_resolution_m: float | None = setting(None, above=0, optional=True)
     antialias_range: bool = True
@@ -97,7 +102,7 @@ class CorrelativeConfig(CheckedSettings):
     subpixel: SubpixelSettings = SubpixelSettings()
     conditioning: ConditioningSettings = ConditioningSettings()
     deskew: DeskewSettings = DeskewSettings()
-    covariance_temperature: float = setting(0.002, above=0)
+    covariance_temperature: float = setting(0.0015, above=0)
 
     def __post_init__(self) -> None:
         super().__post_init__()
