@@ -129,14 +129,18 @@ def main() -> None:
     put(f"scan image {shape} (anti-alias, conditioning, remap)",
         time_calls(lambda: scan_image(s, cfg), args.repeats * 2))
 
-    # The matcher alone: features of the new scan, then matching with the previous.
-    est = create_estimator("correlative")
-    imgs = [torch.from_numpy(scan_image(x, est.config))[None, 0] for x in scans[:2]]
-    with torch.no_grad():
-        f0 = scan_features(imgs[0], est.settings)
-        put(f"matcher {geo.size}² (features + match)",
-            time_calls(lambda: match_features(f0, scan_features(imgs[1], est.settings),
-                                              est.settings), args.repeats * 2))
+    # The matcher alone: features of the new scan, then matching with the previous; at
+    # the default grid and at the two others measured for issue 12 (same 64 m range).
+    for px in sorted({256, 384, 512, geo.size}):
+        est = create_estimator("correlative", cart_pixels=px)
+        imgs = [torch.from_numpy(scan_image(x, est.config))[None, 0] for x in scans[:2]]
+        with torch.no_grad():
+            f0 = scan_features(imgs[0], est.settings)
+            put(f"matcher {px}² (features + match)",
+                time_calls(lambda est=est, f0=f0, imgs=imgs: match_features(
+                    f0, scan_features(imgs[1], est.settings), est.settings),
+                    args.repeats * 2),
+                "default grid" if px == geo.size else f"cart_pixels={px}")
 
     # The learned estimators need a checkpoint: benchmarks/bench_learned.py times them
     # with models of the profile's architecture (weights do not change the speed).
