@@ -53,7 +53,8 @@ at the ghost: a row's ghost of a return at apparent range ``r`` lies at exactly 
 (the chirp's offset doubles with the range), and the gate is one set of bins,
 translated by the first pass's shift from one row to the other, so that it hides the
 ghosts of both rows without moving the static scene's peak (clearing each row at its
-own ``2r`` would translate the gates by ``2Δr`` and pull the peak as the ghost does).
+own ``2r`` would translate the gates by ``2Δr`` and pull the peak as the ghost does;
+:mod:`.ghost`).
 """
 
 from __future__ import annotations
@@ -66,6 +67,7 @@ from numpy.typing import NDArray
 
 from fusionodom.core import RadarScan
 from fusionodom.errors import CheckedSettings, ConfigError, setting
+from fusionodom.estimators.doppler.ghost import ghost_free_shifts
 from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles_tensor, row_pair_shifts
 
 __all__ = [
@@ -268,119 +270,6 @@ def _bearing_offsets(
     return out
 
 
-def _row_medians(raw: NDArray) -> NDArray[np.float32]:
-    """``np.median(raw.astype(np.float32), axis=1)``, partitioning ``raw`` as it is.
-
-    A scan's powers are uint8: partitioning them in place of a float32 copy gives the
-    same two middle values at half the cost.
-    """
-    n = raw.shape[1]
-    if n == 0:
-        return np.median(raw.astype(np.float32), axis=1)
-    mid = np.partition(raw, [(n - 1) // 2, n // 2], axis=1)
-    return (mid[:, (n - 1) // 2].astype(np.float32) + mid[:, n // 2]) / np.float32(2)
-
-
-def _ghost_seeds(prof: NDArray, raw: NDArray, scan: RadarScan, lo: int, settings) -> NDArray:
-    """``(rows, n)`` bool: window bins at twice the apparent range of a row's strong returns.
-
-    A return of apparent range ``r`` has its ego double bounce at ``2r`` in the same row
-    (the chirp's range offset doubles with the range), ``ghost_2r_level_db −
-    20 log₁₀(r / 10 m)`` relative to it. A denoised return seeds a gate where that
-    level, added to its raw power, is ``ghost_2r_min_snr_db`` above the row's median
-    (mostly noise: the level the ghost lies on; the denoised value itself is measured
-    against a floor the return lifts, and under-reads it).
-    """
-    rows, n = prof.shape
-    bs, off = float(scan.bin_size_m), float(scan.range_offset_m)
-    r = off + (lo + np.arange(n) + 0.5) * bs  # apparent range of each window bin (m)
-    drop = settings.counts_per_db * (
-        settings.ghost_2r_level_db
-        - settings.ghost_2r_min_snr_db
-        - 20.0 * np.log10(np.maximum(r, 1e-3) / 10.0)
-    )
-    g = np.rint((2.0 * r - off) / bs - 0.5).astype(np.int64) - lo  # window bin of 2r
-    seeds = np.zeros((rows, n), bool)
-    # Only returns whose 2r lies in the window can seed (g grows with the bin: a span).
-    src = np.flatnonzero((g >= 0) & (g < n))
-    if src.size == 0:
-        return seeds
-    j0, j1 = int(src[0]), int(src[-1]) + 1
-    floor = _row_medians(raw)[:, None]
-    row, j = np.nonzero(
-        (prof[:, j0:j1] > 0) & (raw[:, j0:j1] + drop[None, j0:j1] > floor)
-    )
-    seeds[row, g[j + j0]] = True
-    return seeds
-
-
-def _intervals(
-    row: NDArray[np.intp], lo: NDArray[np.intp], hi: NDArray[np.intp], rows: int, n: int
-) -> NDArray[np.bool_]:
-    """``(rows, n)`` bool, true in bins ``lo[i] … hi[i]`` of row ``row[i]`` (empty if lo > hi)."""
-    ok = lo <= hi
-    w = n + 1
-    start = np.bincount(row[ok] * w + lo[ok], minlength=rows * w)
-    end = np.bincount(row[ok] * w + hi[ok] + 1, minlength=rows * w)
-    return (np.cumsum((start - end).reshape(rows, w), axis=1)[:, :n]) > 0
-
-
-def _ghost_free_shifts(
-    prof: torch.Tensor,
-    raw: NDArray[np.uint8],
-    scan: RadarScan,
-    lo: int,
-    first: NDArray[np.intp],
-    shift: NDArray[np.float64],
-    max_lag: int,
-    settings: RadialSettings,
-) -> tuple[NDArray[np.intp], tuple[NDArray, NDArray, NDArray]]:
-    """Re-measure the pairs whose rows have 2r ghost seeds with the ghosts gated out.
-
-    Pair k is ``prof`` rows ``first[k]`` (a) and ``first[k] + 1`` (b), ``shift[k]`` the
-    first pass's shift of b relative to a (bins). Static returns move by ``s`` from a to
-    b, a static target's ghost by ``2s``. The gate is one set of bins, translated by
-    ``s`` from a to b, so that at lags near ``s`` the static scene's correlation stays
-    symmetric (clearing each row at its own ``2r`` would translate the gates by ``2s``,
-    the ghost's lag, and pull the peak that way as the ghost did): in a's coordinates it
-    covers, around each seed ``c`` (a's seeds, and b's moved back by ``s``), the bins
-    from ``c + min(0, s) − m`` to ``c + max(0, s) + m``, ``m = ghost_2r_guard_bins``,
-    so it holds a's ghost at ``c`` and, translated, b's at ``c + 2s``.
-
-    Returns the indices of the re-measured pairs and their ``(shift, peak, second)``.
-    """
-    p = prof.numpy()
-    seeds = _ghost_seeds(p, raw, scan, lo, settings)
-    has = seeds.any(axis=1)
-    k = np.flatnonzero(has[first] | has[first + 1])
-    if k.size == 0:
-        return k, (np.zeros(0), np.zeros(0), np.zeros(0))
-    n = p.shape[1]
-    fa = first[k]
-    s = np.rint(shift[k]).astype(np.intp)
-    m = settings.ghost_2r_guard_bins
-    # Seeds in a's coordinates: a's own, and b's moved back by s (b's bin j is a's j − s).
-    ka, ca = np.nonzero(seeds[fa])
-    kb, cb = np.nonzero(seeds[fa + 1])
-    cb = cb - s[kb]
-    inside = (cb >= 0) & (cb < n)
-    kk = np.concatenate([ka, kb[inside]])
-    cc = np.concatenate([ca, cb[inside]])
-    # A seed at c gates a's bins [c − left, c + right], left = m − min(s, 0) and
-    # right = m + max(s, 0); b's gate is a's, translated by s (both within the row).
-    lo_a = np.maximum(cc - (m - np.minimum(s[kk], 0)), 0)
-    hi_a = np.minimum(cc + m + np.maximum(s[kk], 0), n - 1)
-    gate_a = _intervals(kk, lo_a, hi_a, k.size, n)
-    gate_b = _intervals(
-        kk, np.maximum(lo_a + s[kk], 0), np.minimum(hi_a + s[kk], n - 1), k.size, n
-    )
-    pair = np.empty((2 * k.size, n), np.float32)
-    pair[0::2] = np.where(gate_a, 0.0, p[fa])
-    pair[1::2] = np.where(gate_b, 0.0, p[fa + 1])
-    i = np.arange(k.size) * 2
-    return k, row_pair_shifts(torch.from_numpy(pair), i, i + 1, max_lag)
-
-
 def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasurements:
     """Measure ``u`` for every neighbouring up/down pair of ``scan`` (see module docstring)."""
     up, down = neighbour_pairs(scan)
@@ -404,7 +293,7 @@ def radial_velocities(scan: RadarScan, settings: RadialSettings) -> RadialMeasur
     shift, peak, second = row_pair_shifts(prof, first - r0, first - r0 + 1, max_lag)
     if settings.ghost_2r_guard_bins > 0:
         raw = scan.power[r0:r1, lo:hi]
-        k, redo = _ghost_free_shifts(prof, raw, scan, lo, first - r0, shift, max_lag, settings)
+        k, redo = ghost_free_shifts(prof, raw, scan, lo, first - r0, shift, max_lag, settings)
         shift[k], peak[k], second[k] = redo
     oriented_as_rows = shift
     shift = np.where(first == up, shift, -shift)
