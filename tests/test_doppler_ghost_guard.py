@@ -4,10 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+import torch
 from synthetic_radar import Scene, render_scan, rich_scene, segment
 
 from fusionodom.errors import ConfigError
-from fusionodom.estimators.doppler import RadialSettings, radial_velocities
+from fusionodom.estimators.doppler import RadialSettings, neighbour_pairs, radial_velocities
+from fusionodom.radar.zigzag import DenoiseSettings, denoise_profiles_tensor, row_pair_shifts
 
 V = np.array([4.47, 0.0])  # body velocity (m/s): the wall route's speed, straight ahead
 KW = dict(bins=1000, bin_size=0.0876, chirp="even_up", counts_per_db=2.0, noise=0.04, seed=1)
@@ -59,3 +61,67 @@ def test_gate_leaves_a_ghost_free_scene_alone():
 def test_gate_settings_are_checked(bins):
     with pytest.raises(ConfigError):
         RadialSettings(ghost_2r_guard_bins=bins)
+
+
+def _dense_reference(scan, settings: RadialSettings):
+    """``u`` and ``peak`` of the accepted pairs, the gate built densely and every seeded
+    pair correlated again (the gate as first written), and how many seeded pairs' gates
+    clear only zeros.
+
+    A plain reference: masks over (rows × bins), seeds from ``np.median`` of each row,
+    each pair's gate as the union of its seeds' intervals.
+    """
+    up, down = neighbour_pairs(scan)
+    lo = max(0, int(np.floor((settings.min_range_m - scan.range_offset_m) / scan.bin_size_m)))
+    hi = min(scan.num_bins, int(np.ceil((settings.max_range_m - scan.range_offset_m)
+                                        / scan.bin_size_m)))  # fmt: skip
+    gain = 2.0 * scan.doppler_beta_s + (scan.timestamps[down] - scan.timestamps[up]) * 1e-6
+    lag = int(np.ceil(settings.max_speed_m_s * np.max(np.abs(gain)) / scan.bin_size_m)) + 2
+    first = np.minimum(up, down)
+    raw = scan.power[:, lo:hi]
+    prof = denoise_profiles_tensor(torch.from_numpy(raw.astype(np.float32)), settings.denoise)
+    shift, peak, second = row_pair_shifts(prof, first, first + 1, lag)
+    p, n = prof.numpy(), hi - lo
+    bs, off = scan.bin_size_m, scan.range_offset_m
+    r = off + (lo + np.arange(n) + 0.5) * bs
+    drop = settings.counts_per_db * (settings.ghost_2r_level_db - settings.ghost_2r_min_snr_db
+                                     - 20.0 * np.log10(r / 10.0))  # fmt: skip
+    g = np.rint((2.0 * r - off) / bs - 0.5).astype(int) - lo
+    strong = (p > 0) & (raw + drop > np.median(raw.astype(np.float32), axis=1)[:, None])
+    seeds = np.zeros_like(strong)
+    for row, j in zip(*np.nonzero(strong & (g >= 0) & (g < n)), strict=True):
+        seeds[row, g[j]] = True
+    m, redo, idle = settings.ghost_2r_guard_bins, [], 0
+    gated = [k for k, a in enumerate(first) if seeds[a].any() or seeds[a + 1].any()]
+    for k in gated:
+        a, s = first[k], int(np.rint(shift[k]))
+        gate = np.zeros(n, bool)
+        for c in [*np.flatnonzero(seeds[a]), *(np.flatnonzero(seeds[a + 1]) - s)]:
+            if 0 <= c < n:
+                gate[max(c - m + min(s, 0), 0) : c + m + max(s, 0) + 1] = True
+        gate_b = np.zeros(n, bool)  # a's gate moved by s
+        gate_b[max(s, 0) : n + min(s, 0)] = gate[max(-s, 0) : n - max(s, 0)]
+        redo += [np.where(gate, 0.0, p[a]), np.where(gate_b, 0.0, p[a + 1])]
+        idle += not (p[a][gate].any() or p[a + 1][gate_b].any())
+    i = np.arange(len(gated)) * 2
+    shift[gated], peak[gated], second[gated] = row_pair_shifts(
+        torch.from_numpy(np.array(redo, np.float32)), i, i + 1, lag
+    )
+    u = -np.where(first == up, shift, -shift) * bs / gain
+    keep = (peak >= settings.min_peak) & (second < settings.max_ambiguity * peak)
+    keep &= np.abs(u) <= settings.max_speed_m_s
+    return u[keep], peak[keep], idle, len(gated)
+
+
+def test_sparse_gate_matches_the_dense_gate_exactly():
+    # Sparse profiles (hard 2.5 σ) and seeds down to the noise (−10 dB): many gated
+    # pairs, some of whose gates clear only zeros (those keep their first-pass
+    # correlation); every radial velocity is the dense reference's, to the bit.
+    settings = RadialSettings(
+        denoise=DenoiseSettings(z_q=2.5, soft=False), ghost_2r_min_snr_db=-10.0
+    )
+    scan = render_scan(_scene(True), (0.0, 0.0, 0.0), body_velocity=V, **KW)
+    u, peak, idle, gated = _dense_reference(scan, settings)
+    assert gated > 100 and 0 < idle < gated
+    rm = radial_velocities(scan, settings)
+    assert np.array_equal(rm.u, u) and np.array_equal(rm.peak, peak)
