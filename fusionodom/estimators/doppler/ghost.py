@@ -70,7 +70,8 @@ def ghost_seeds(
     if src.size == 0:
         return np.zeros(0, np.intp), np.zeros(0, np.intp)
     j0, j1 = int(src[0]), int(src[-1]) + 1
-    row, j = np.nonzero(prof[:, j0:j1] > 0)
+    # Flat indices split by hand: a 2-D np.nonzero costs 4× as much here.
+    row, j = np.divmod(np.flatnonzero(prof[:, j0:j1] > 0), j1 - j0)
     j += j0
     floor = row_medians(raw)
     # uint8 + float64 against float32, elementwise as on the whole rows.
