@@ -64,12 +64,12 @@ def test_gate_settings_are_checked(bins):
 
 
 def _dense_reference(scan, settings: RadialSettings):
-    """``u`` and ``peak`` of the accepted pairs, the gate built densely and every seeded
-    pair correlated again (the gate as first written), and how many seeded pairs' gates
-    clear only zeros.
+    """``u`` and ``peak`` of the accepted pairs with the gate built densely (as first
+    written), and the number of seeded pairs.
 
     A plain reference: masks over (rows × bins), seeds from ``np.median`` of each row,
-    each pair's gate as the union of its seeds' intervals.
+    each pair's gate as the union of its seeds' intervals, every seeded pair correlated
+    again in one batch.
     """
     up, down = neighbour_pairs(scan)
     lo = max(0, int(np.floor((settings.min_range_m - scan.range_offset_m) / scan.bin_size_m)))
@@ -91,7 +91,7 @@ def _dense_reference(scan, settings: RadialSettings):
     seeds = np.zeros_like(strong)
     for row, j in zip(*np.nonzero(strong & (g >= 0) & (g < n)), strict=True):
         seeds[row, g[j]] = True
-    m, redo, idle = settings.ghost_2r_guard_bins, [], 0
+    m, redo = settings.ghost_2r_guard_bins, []
     gated = [k for k, a in enumerate(first) if seeds[a].any() or seeds[a + 1].any()]
     for k in gated:
         a, s = first[k], int(np.rint(shift[k]))
@@ -102,7 +102,6 @@ def _dense_reference(scan, settings: RadialSettings):
         gate_b = np.zeros(n, bool)  # a's gate moved by s
         gate_b[max(s, 0) : n + min(s, 0)] = gate[max(-s, 0) : n - max(s, 0)]
         redo += [np.where(gate, 0.0, p[a]), np.where(gate_b, 0.0, p[a + 1])]
-        idle += not (p[a][gate].any() or p[a + 1][gate_b].any())
     i = np.arange(len(gated)) * 2
     shift[gated], peak[gated], second[gated] = row_pair_shifts(
         torch.from_numpy(np.array(redo, np.float32)), i, i + 1, lag
@@ -110,18 +109,18 @@ def _dense_reference(scan, settings: RadialSettings):
     u = -np.where(first == up, shift, -shift) * bs / gain
     keep = (peak >= settings.min_peak) & (second < settings.max_ambiguity * peak)
     keep &= np.abs(u) <= settings.max_speed_m_s
-    return u[keep], peak[keep], idle, len(gated)
+    return u[keep], peak[keep], len(gated)
 
 
 def test_sparse_gate_matches_the_dense_gate_exactly():
     # Sparse profiles (hard 2.5 σ) and seeds down to the noise (−10 dB): many gated
-    # pairs, some of whose gates clear only zeros (those keep their first-pass
-    # correlation); every radial velocity is the dense reference's, to the bit.
+    # pairs with overlapping gates (merged into runs), some over zeros only; every
+    # radial velocity is the dense reference's, to the bit.
     settings = RadialSettings(
         denoise=DenoiseSettings(z_q=2.5, soft=False), ghost_2r_min_snr_db=-10.0
     )
     scan = render_scan(_scene(True), (0.0, 0.0, 0.0), body_velocity=V, **KW)
-    u, peak, idle, gated = _dense_reference(scan, settings)
-    assert gated > 100 and 0 < idle < gated
+    u, peak, gated = _dense_reference(scan, settings)
+    assert gated > 100
     rm = radial_velocities(scan, settings)
     assert np.array_equal(rm.u, u) and np.array_equal(rm.peak, peak)

@@ -5,10 +5,17 @@ correlated a second time with a range gate cleared at the ghost. Seeds and gates
 built as lists of bins and of bin intervals, not as (rows × bins) masks: a scan has a
 few thousand seeds in runs (an extended return seeds every other bin at 2r) and its
 gates cover a few per cent of the gated pairs' bins, so clearing them by index costs a
-fraction of building, and applying, dense masks. Pairs whose gates cover only exact
-zeros of both denoised profiles are not correlated again: their gated profiles are
-their profiles, so the first pass's correlation is already theirs (about one gated pair
-in ten on simulated logs).
+fraction of building, and applying, dense masks.
+
+Pairs whose gates cover only exact zeros of both rows (about one gated pair in ten on
+simulated logs) are correlated again all the same, in the one batch of every seeded
+pair: their correlation would be the first pass's in exact arithmetic, but not to the
+bit. Torch's complex product rounds the last elements of a batch (its vector loop's
+tail) differently from the rest, so a pair's correlation can depend, in its last bit,
+on which batch it is in and where; dropping pairs from the batch changed a peak in the
+eighth digit in a test on random rows (1 of 22 pairs). It saves nothing either: finding
+those pairs cost what their correlation does (the gate 6.2 ms with it, 5.9 without, CPU
+per 400 × 2000 scan).
 """
 
 from __future__ import annotations
@@ -129,7 +136,7 @@ def ghost_free_shifts(
     max_lag: int,
     settings: RadialSettings,
 ) -> tuple[NDArray[np.intp], tuple[NDArray, NDArray, NDArray]]:
-    """Re-measure the pairs whose gated profiles differ from their profiles.
+    """Re-measure the pairs whose rows have 2r ghost seeds with the ghosts gated out.
 
     Pair k is ``prof`` rows ``first[k]`` (a) and ``first[k] + 1`` (b), ``shift[k]`` the
     first pass's shift of b relative to a (bins). Static returns move by ``s`` from a to
@@ -141,9 +148,7 @@ def ghost_free_shifts(
     from ``c + min(0, s) − m`` to ``c + max(0, s) + m``, ``m = ghost_2r_guard_bins``,
     so it holds a's ghost at ``c`` and, translated, b's at ``c + 2s``.
 
-    Pairs with seeds whose gates clear only zeros keep the first pass's measurement
-    (module docstring). Returns the indices of the re-measured pairs and their
-    ``(shift, peak, second)``.
+    Returns the indices of the re-measured pairs and their ``(shift, peak, second)``.
     """
     none = np.zeros(0, np.intp), (np.zeros(0), np.zeros(0), np.zeros(0))
     p = prof.numpy()
@@ -170,24 +175,14 @@ def ghost_free_shifts(
     rq = np.concatenate([r[0] for r in runs])
     a_lo = np.concatenate([r[1] for r in runs])
     a_hi = np.concatenate([r[2] for r in runs])
-    # The cleared bins of a and of b (a's intervals moved by s), as flat indices of prof.
-    ta, at_a = _ranges(fa[rq] * n + a_lo, a_hi - a_lo + 1)
+    # The pairs' rows, interleaved (a, b, a, b, …), then cleared: a's intervals in row
+    # 2q, b's (a's moved by s) in row 2q + 1, as flat indices.
+    pair = p[np.stack([fa, fa + 1], 1).reshape(-1)]
     b_lo, b_hi = np.maximum(a_lo + s[rq], 0), np.minimum(a_hi + s[rq], n - 1)
-    tb, at_b = _ranges((fa[rq] + 1) * n + b_lo, b_hi - b_lo + 1)
-    bits = p.reshape(-1).view(f"u{p.itemsize}")  # −0.0 too is cleared to 0.0: it counts
-    hit_a, hit_b = bits[at_a] != 0, bits[at_b] != 0
-    changed = np.zeros(k.size, bool)
-    changed[rq[ta[hit_a]]] = True
-    changed[rq[tb[hit_b]]] = True
-    redo = np.flatnonzero(changed)
-    if redo.size == 0:
-        return none
-    # The changed pairs' rows, interleaved (a, b, a, b, …), cleared where they are not +0.0.
-    pos = np.full(k.size, -1, np.intp)
-    pos[redo] = np.arange(redo.size)
-    pair = p[np.stack([fa[redo], fa[redo] + 1], 1).reshape(-1)]
-    for t, at, hit, row in ((ta, at_a, hit_a, 0), (tb, at_b, hit_b, 1)):
-        at, q = at[hit], pos[rq[t[hit]]]  # every hit bin's pair is a changed one
-        pair.reshape(-1)[(2 * q + row) * n + at % n] = 0.0
-    i = np.arange(redo.size) * 2
-    return k[redo], row_pair_shifts(torch.from_numpy(pair), i, i + 1, max_lag)
+    for start, length in (
+        (2 * rq * n + a_lo, a_hi - a_lo + 1),
+        ((2 * rq + 1) * n + b_lo, b_hi - b_lo + 1),
+    ):
+        pair.reshape(-1)[_ranges(start, length)[1]] = 0.0
+    i = np.arange(k.size) * 2
+    return k, row_pair_shifts(torch.from_numpy(pair), i, i + 1, max_lag)
