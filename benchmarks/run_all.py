@@ -299,6 +299,15 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         "processes (the `threads=2` rows above: several times the CPU time per scan). Use "
         "`torch.set_num_threads(1)` (or `OMP_NUM_THREADS=1`) when the machine is shared; the "
         "read-ahead thread then uses the second core.")
+    add("- **The matcher's grid** (`cart_pixels`, default 384 px at 0.333 m/px since the "
+        "eighth session; 256 px at 0.5 m/px before): the finer grid is what met issue 12's "
+        "per-frame targets (docs/estimators.md, \"Eighth session\"). Its cost is the "
+        "`matcher N²` rows above (features + match at 256, 384 and 512 px, this run) and, "
+        "for the whole correlative stage with its de-skew, refine and lookahead, CPU ms per "
+        "scan 52–66 at 256 px, 84–108 at 384 px, 149–171 at 512 px (`ablation_matcher.py "
+        "--seed 1 --variants 4 36 16`, one round robin, docs/estimators.md). "
+        "`--set correlative:cart_pixels=256` gives the previous default's speed and "
+        "accuracy.")
     add("- **One-scan lookahead of the correlative de-skew** (`deskew.lookahead`, default 1; "
         "docs/estimators.md): in log replay each scan is de-skewed with its own sweep's yaw "
         "rate, read from the pairs on both sides of it. It costs one more image and match "
