@@ -306,8 +306,8 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         "for the whole correlative stage with its de-skew, refine and lookahead, CPU ms per "
         "scan 52–66 at 256 px, 84–108 at 384 px, 149–171 at 512 px (`ablation_matcher.py "
         "--seed 1 --variants 4 36 16`, one round robin, docs/estimators.md). "
-        "`--set correlative:cart_pixels=256` gives the previous default's speed and "
-        "accuracy.")
+        "`--set correlative:cart_pixels=256 --set correlative:covariance_temperature=0.002` "
+        "gives the previous default exactly.")
     add("- **One-scan lookahead of the correlative de-skew** (`deskew.lookahead`, default 1; "
         "docs/estimators.md): in log replay each scan is de-skewed with its own sweep's yaw "
         "rate, read from the pairs on both sides of it. It costs one more image and match "
