@@ -123,7 +123,7 @@ def test_benchmark_table_and_outputs(reference):
     project = ["2-channel-doppler+doppler", "kalman", "pose-graph"]
     assert names == (
         ["raw", *learned, "doppler", "dave", *project] if HAVE_TRAIN else ["raw", "doppler"]
-    ) + ["raw+doppler", "raw+doppler kalman", "raw+doppler pose-graph"]
+    ) + ["raw+doppler", "raw+doppler kalman", "raw+doppler pose-graph", "raw (unmodulated)"]
     # Every row: both seeds scored, std over the two seeds, frames = both test logs.
     for r in outcome.table:
         t = r.stats["translation_error_pct"]
@@ -143,6 +143,13 @@ def test_benchmark_table_and_outputs(reference):
                                             "rotation_error_deg_per_km": 34.83}
     md = (out / "results.md").read_text()
     assert "58.35" in md and "± " in md and "real RDD" in md
+    # The rows on unmodulated logs say so, in the table, the text and results.json.
+    nomod = ["no-doppler-400", "raw (unmodulated)"] if HAVE_TRAIN else ["raw (unmodulated)"]
+    assert [r["name"] for r in data["rows"] if r["sensor"]] == nomod
+    assert all(r["sensor"]["overrides"] == {"doppler_beta_s": 0.0} for r in data["rows"]
+               if r["sensor"])
+    assert f"Rows {', '.join(f'`{n}`' for n in nomod)} are trained and scored on unmodulated" in md
+    assert data["sensor_notes"] and "doppler_beta_s = 0" in data["sensor_notes"][0]
     assert sorted(f"figures/{p.name}" for p in (out / "figures").iterdir()) == sorted(
         data["figures"]
     )

@@ -70,6 +70,8 @@ class TableRow:
         scope: ``all`` (every test log) or a route name.
         paper: Table II's ``(translational %, rotational °/km)`` on the real RDD.
         stats: metric name → :class:`Stat` over seeds.
+        sensor: the row's logs when not the benchmark's own: ``{"name", "overrides",
+            "description"}`` of its :class:`~fusionodom.benchmark.rows.SensorVariant`.
     """
 
     name: str
@@ -78,6 +80,7 @@ class TableRow:
     scope: str
     paper: tuple[float, float] | None
     stats: Mapping[str, Stat]
+    sensor: Mapping[str, Any] | None = None
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data for ``results.json``."""
@@ -92,6 +95,7 @@ class TableRow:
                 "translation_error_pct": self.paper[0],
                 "rotation_error_deg_per_km": self.paper[1],
             },
+            "sensor": None if self.sensor is None else dict(self.sensor),
             **{k: asdict(v) for k, v in self.stats.items()},
         }
 
@@ -151,7 +155,11 @@ def build_table(
 
 
 def _table_row(row: Row, scope: str, stats: Mapping[str, Stat]) -> TableRow:
-    return TableRow(row.name, row.description, row.group, scope, row.paper, stats)
+    v = row.sensor
+    sensor = None if v is None else {
+        "name": v.name, "overrides": dict(v.overrides), "description": v.description
+    }
+    return TableRow(row.name, row.description, row.group, scope, row.paper, stats, sensor)
 
 
 def degraded_runs(plan: BenchmarkPlan, store: TaskStore) -> list[str]:

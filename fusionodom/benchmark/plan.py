@@ -10,6 +10,14 @@ Per seed::
 Training-free rows are scored in their own task per test log, so they run while the
 models train. With the user's own logs the ``log`` tasks only check and identify a
 log (path, scan count, first and last timestamp: what its key hashes).
+
+Rows with a sensor variant (``Row.sensor``, e.g. ``no-doppler-400`` on unmodulated
+logs) get the same graph of their own: their train, val and test logs are simulated
+from the same recipe by the changed sensor (its overrides are in the simulate tasks'
+keys, so in every key downstream; the logs are named ``<split>/<route>_s<seed>_<variant>``)
+and each of their test logs is scored beside the benchmark's log of the same route and
+seed (one :class:`EvalItem`), so the rows stay paired. Every other task is the one the
+plan would have without those rows.
 """
 
 from __future__ import annotations
@@ -17,6 +25,7 @@ from __future__ import annotations
 import dataclasses
 import functools
 import json
+import logging
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +33,7 @@ from typing import Any
 
 from fusionodom.benchmark.config import BenchmarkConfig
 from fusionodom.benchmark.graph import Task
-from fusionodom.benchmark.rows import Row, model_roles, rows_for
+from fusionodom.benchmark.rows import Row, SensorVariant, model_roles, rows_for, sensor_variants
 from fusionodom.errors import ConfigError
 from fusionodom.io import RadarLog
 from fusionodom.sim.sensor import SensorConfig
@@ -39,6 +48,8 @@ __all__ = [
     "external_log_task",
     "train_task",
 ]
+
+log = logging.getLogger(__name__)
 
 
 def simulate_task(
@@ -115,8 +126,13 @@ def train_task(
     seed: int,
     train: Sequence[Task],
     val: Sequence[Task],
+    sensor: SensorVariant | None = None,
 ) -> Task:
-    """Training of ``model`` (``mask:<variant>`` or ``dave``) for one seed."""
+    """Training of ``model`` (``mask:<variant>`` or ``dave``) for one seed.
+
+    ``sensor``: the variant the logs were simulated by (for the label only: the logs'
+    tasks, hence this task's key, hold it).
+    """
     from fusionodom.benchmark.tasks import resolve_train_config
 
     params: dict[str, Any] = {
@@ -133,7 +149,11 @@ def train_task(
     params["resolved"] = resolve_train_config(params)[1]
     deps = {f"train:{i}": t for i, t in enumerate(train)}
     deps.update({f"val:{i}": t for i, t in enumerate(val)})
-    return Task("train", params, deps, label=f"train {model} seed {seed}")
+    return Task("train", params, deps, label=f"train {model} seed {seed}{_tag(sensor)}")
+
+
+def _tag(sensor: SensorVariant | None) -> str:
+    return "" if sensor is None else f" ({sensor.name} logs)"
 
 
 @dataclass(frozen=True)
@@ -144,7 +164,8 @@ class EvalItem:
         seed: the seed (replicate).
         log: the test log's name (its directory name).
         route: the simulated route, or ``""`` for a user's log.
-        tasks: the evaluate tasks scoring it (training-free rows, learned rows).
+        tasks: the evaluate tasks scoring it (training-free rows, learned rows), then
+            those scoring the same route and seed simulated by each sensor variant.
     """
 
     seed: int
@@ -217,15 +238,48 @@ def _plain_config(kind: str, name: str, options_json: str) -> Any:
     return as_plain(make(name, **json.loads(options_json)).config)
 
 
-def _sim_logs(config: BenchmarkConfig, seed: int) -> dict[str, list[tuple[PlannedLog, Task]]]:
+def _sim_logs(
+    config: BenchmarkConfig, seed: int, variant: SensorVariant | None = None
+) -> dict[str, list[tuple[PlannedLog, Task]]]:
+    sensor = config.sensor
+    suffix = ""
+    if variant is not None:
+        sensor = dataclasses.replace(sensor, **variant.overrides)
+        suffix = f"_{variant.name}"
     out: dict[str, list[tuple[PlannedLog, Task]]] = {"train": [], "val": [], "test": []}
     for p in plan_splits(config.recipe_for_seed(seed)):
         task = simulate_task(
-            route=p.route, seed=p.seed, duration_s=p.duration_s, sensor=config.sensor,
-            label=f"simulate {p.path}",
+            route=p.route, seed=p.seed, duration_s=p.duration_s, sensor=sensor,
+            label=f"simulate {p.path}{suffix}",
         )
         out[p.split].append((p, task))
     return out
+
+
+@dataclass(frozen=True)
+class _Logs:
+    """One seed's logs of one sensor: what its rows train on and are scored on."""
+
+    train: list[Task]
+    val: list[Task]
+    tests: list[tuple[str, str, Task]]  # (name, route, task)
+
+
+def _seed_logs(
+    config: BenchmarkConfig, seed: int, variant: SensorVariant | None,
+    ext: Mapping[str, list[Task]],
+) -> _Logs:
+    if not config.simulated:  # the plan keeps no variant rows for user's logs
+        return _Logs(
+            ext["train"], ext["val"], [(Path(t.params["path"]).name, "", t) for t in ext["test"]]
+        )
+    sim = _sim_logs(config, seed, variant)
+    suffix = "" if variant is None else f"_{variant.name}"
+    return _Logs(
+        [t for _, t in sim["train"]],
+        [t for _, t in sim["val"]],
+        [(Path(p.path).name + suffix, p.route, t) for p, t in sim["test"]],
+    )
 
 
 def plan_benchmark(config: BenchmarkConfig) -> BenchmarkPlan:
@@ -235,40 +289,53 @@ def plan_benchmark(config: BenchmarkConfig) -> BenchmarkPlan:
         ConfigError: no test log, or learned rows without training / validation logs.
     """
     rows = rows_for(config.learned)
+    ext: dict[str, list[Task]] = {}
     if not config.simulated:
         ext = {
             k: [external_log_task(p) for p in getattr(config, f"{k}_logs")]
             for k in ("train", "val", "test")
         }
+        left_out = [r.name for r in rows if r.sensor is not None]
+        if left_out:
+            log.warning(
+                "WARNING: rows %s are defined on logs simulated by another sensor; with the "
+                "user's own logs they are left out", ", ".join(left_out)
+            )
+        rows = tuple(r for r in rows if r.sensor is None)
     items: list[EvalItem] = []
     roots: list[Task] = []
     for seed in range(config.seeds):
-        if config.simulated:
-            sim = _sim_logs(config, seed)
-            train = [t for _, t in sim["train"]]
-            val = [t for _, t in sim["val"]]
-            tests = [(Path(p.path).name, p.route, t) for p, t in sim["test"]]
-        else:
-            train, val = ext["train"], ext["val"]
-            tests = [(Path(t.params["path"]).name, "", t) for t in ext["test"]]
-        if not tests:
-            raise ConfigError("the benchmark has no test log (test split of 0 minutes?)")
-        free = tuple(r for r in rows if not r.learned)
-        learned = tuple(r for r in rows if r.learned)
-        models: dict[str, Task] = {}
-        if learned:
-            if not train or not val:
-                raise ConfigError("learned rows need training and validation logs")
-            models = {
-                m: train_task(model=m, config=config, seed=seed, train=train, val=val)
-                for m in model_roles(learned)
-            }
-        for name, route, log in tests:
-            tasks = [_evaluate_task(free, log, {}, config, f"evaluate {name} s{seed}")]
+        # Per sensor: its training-free rows, learned rows, trained models and test logs.
+        groups = []
+        for variant in sensor_variants(rows):
+            logs = _seed_logs(config, seed, variant, ext)
+            if not logs.tests:
+                raise ConfigError("the benchmark has no test log (test split of 0 minutes?)")
+            free = tuple(r for r in rows if r.sensor == variant and not r.learned)
+            learned = tuple(r for r in rows if r.sensor == variant and r.learned)
+            models: dict[str, Task] = {}
             if learned:
-                tasks.append(
-                    _evaluate_task(learned, log, models, config, f"evaluate learned {name} s{seed}")
-                )
+                if not logs.train or not logs.val:
+                    raise ConfigError("learned rows need training and validation logs")
+                models = {
+                    m: train_task(model=m, config=config, seed=seed, train=logs.train,
+                                  val=logs.val, sensor=variant)
+                    for m in model_roles(learned)
+                }
+            groups.append((free, learned, models, logs.tests))
+        # Variants simulate the same recipe: their j-th test log pairs with the first's.
+        for j, (name, route, _) in enumerate(groups[0][3]):
+            tasks = []
+            for free, learned, models, tests in groups:
+                lname, _, log_task = tests[j]
+                if free:
+                    tasks.append(
+                        _evaluate_task(free, log_task, {}, config, f"evaluate {lname} s{seed}")
+                    )
+                if learned:
+                    tasks.append(_evaluate_task(
+                        learned, log_task, models, config, f"evaluate learned {lname} s{seed}"
+                    ))
             items.append(EvalItem(seed, name, route, tuple(tasks)))
             roots.extend(tasks)
     return BenchmarkPlan(config, rows, tuple(items), tuple(roots))

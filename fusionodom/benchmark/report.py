@@ -14,7 +14,7 @@ from typing import Any
 from fusionodom.benchmark.aggregate import Stat, TableRow
 from fusionodom.benchmark.store import write_atomic, write_json_atomic
 
-__all__ = ["markdown_table", "findings", "write_results"]
+__all__ = ["markdown_table", "findings", "sensor_notes", "write_results"]
 
 
 def _fmt(s: Stat, digits: int) -> str:
@@ -46,6 +46,22 @@ def markdown_table(rows: Sequence[TableRow], paper: bool = True) -> str:
             )
         lines.append(line)
     return "\n".join(lines)
+
+
+def sensor_notes(rows: Sequence[TableRow]) -> list[str]:
+    """One sentence per sensor variant: which rows ran on which logs (Markdown)."""
+    by_variant: dict[str, tuple[str, list[str]]] = {}
+    for r in rows:
+        if r.sensor is not None:
+            by_variant.setdefault(r.sensor["name"], (r.sensor["description"], []))[1].append(
+                f"`{r.name}`"
+            )
+    return [
+        f"Rows {', '.join(names)} are trained and scored on {desc}; the other rows on the "
+        "benchmark's own (modulated) logs. Paired: the same worlds and drives, scored per "
+        "seed on the same routes."
+        for desc, names in by_variant.values()
+    ]
 
 
 def _get(rows: Sequence[TableRow], name: str) -> TableRow | None:
@@ -131,6 +147,7 @@ def write_results(
         "rows": [r.to_dict() for r in overall],
         "by_route": {k: [r.to_dict() for r in v] for k, v in by_route.items()},
         "findings": findings(overall, by_route),
+        "sensor_notes": sensor_notes(overall),
         "figures": [str(p.relative_to(out)) for p in figures],
     }
     j = write_json_atomic(out / "results.json", data)
@@ -156,6 +173,9 @@ def write_results(
         markdown_table(overall),
         "",
     ]
+    notes = sensor_notes(overall)
+    if notes:
+        lines += [*notes, ""]
     if warnings:
         lines += ["Numbers resting on degraded runs:", "", *[f"- {w}" for w in warnings], ""]
     for route, rows in by_route.items():

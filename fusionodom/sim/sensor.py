@@ -8,7 +8,8 @@ The parts of the model that belong to the sensor rather than the world:
   ``round((j + ½) · E / A)`` (``E = 5600``), its azimuth ``count / E · 2π``.
 * **Modulation.** Rows alternate up and down chirps (``even_up``: even rows up).
   A target whose range closes at ``u`` m/s appears at ``r + β u`` on an up-chirp row and
-  ``r − β u`` on a down-chirp row.
+  ``r − β u`` on a down-chirp row. ``β = 0`` is a sensor without modulation (no
+  up/down rows, as Oxford's).
 * **Antenna.** A one-way power pattern ``|E(θ)|²`` of a cosine-tapered aperture,
   ``E(x) = cos(πx) / (1 − 4x²)``, ``x = (D/λ) sin θ``, with ``D/λ`` set so that the
   one-way half-power width is ``beam_fwhm_deg``; a floor at ``sidelobe_floor_db``
@@ -64,7 +65,10 @@ class SensorConfig(CheckedSettings):
         rotation_hz: scans per second.
         encoder_size: encoder counts per revolution.
         doppler_beta_s: Doppler constant β (s): apparent range shift per m/s of closing
-            speed.
+            speed. ``0``: a sensor without up/down modulation (as Oxford's): no row
+            is shifted, every row's chirp is 0 (none), byte 10 is 255 (valid) and the
+            log's ``radar_config.json`` says ``chirp: none``; ``chirp`` and ``byte10``
+            then have no effect.
         chirp: which rows are up-chirps, ``even_up`` or ``odd_up``.
         byte10: what byte 10 of each row holds: ``valid`` (255 everywhere, Oxford) or
             ``chirp`` (255 on up rows, 0 on down rows, newer Boreas).
@@ -186,21 +190,30 @@ class SensorConfig(CheckedSettings):
         """``(A,)`` azimuth of each row (rad), exactly as a log reader computes it."""
         return self.encoder_counts().astype(np.float64) / self.encoder_size * 2.0 * np.pi
 
+    @property
+    def modulated(self) -> bool:
+        """Whether rows alternate up and down chirps (``doppler_beta_s > 0``)."""
+        return self.doppler_beta_s > 0
+
     def chirp_signs(self) -> NDArray[np.int8]:
-        """``(A,)`` +1 for up-chirp rows, −1 for down-chirp rows."""
+        """``(A,)`` +1 for up-chirp rows, −1 for down-chirp rows (0 everywhere unmodulated)."""
+        if not self.modulated:
+            return np.zeros(self.num_azimuths, np.int8)
         rows = np.arange(self.num_azimuths)
         up = rows % 2 == (0 if self.chirp == "even_up" else 1)
         return np.where(up, 1, -1).astype(np.int8)
 
     def byte10_flags(self) -> NDArray[np.uint8]:
         """``(A,)`` byte-10 values written to each row."""
-        if self.byte10 == "valid":
+        if self.byte10 == "valid" or not self.modulated:
             return np.full(self.num_azimuths, 255, np.uint8)
         return np.where(self.chirp_signs() > 0, 255, 0).astype(np.uint8)
 
     @property
     def log_chirp_convention(self) -> str:
         """The ``chirp`` value for ``radar_config.json`` that describes these rows."""
+        if not self.modulated:
+            return "none"
         return "byte10" if self.byte10 == "chirp" else self.chirp
 
 
