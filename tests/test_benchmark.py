@@ -389,3 +389,49 @@ def test_evaluate_keys_hold_the_resolved_defaults():
     assert (correlative["cart_pixels"], correlative["cart_resolution_m"]) == (64, 0.5)
     same_grid = create_estimator("correlative", cart_pixels=64, cart_resolution_m=0.5)
     assert correlative["matcher"] == as_plain(same_grid.config.matcher)
+
+
+def test_evaluate_tasks_of_fewer_rows_are_answered_by_finished_ones(reference, tmp_path,
+                                                                    monkeypatch):
+    """A row leaving an evaluate task: the smaller task takes its rows' finished results,
+    equal to running it again."""
+    import shutil
+
+    from fusionodom.benchmark import plan as plan_module
+    from fusionodom.benchmark.adopt import find_donors
+    from fusionodom.benchmark.rows import rows_for
+
+    out, ref = reference
+    cfg = dataclasses.replace(tiny_config(), learned=False)
+    monkeypatch.setattr(plan_module, "rows_for", lambda learned: tuple(
+        r for r in rows_for(learned) if r.name != "raw+doppler kalman"))
+    graph = TaskGraph(plan_benchmark(cfg).roots)
+    adopted_dir, fresh_dir = tmp_path / "adopted", tmp_path / "fresh"
+    shutil.copytree(out / "tasks", adopted_dir / "tasks")
+    donors = find_donors(graph, TaskStore(adopted_dir))
+    # The training-free tasks of the modulated logs (2 seeds x 2 logs) lost the row.
+    evaluates = [t for t in graph if t.kind == "evaluate" and not TaskStore(out).done(t.key)]
+    assert len(evaluates) == 4 and sorted(donors) == sorted(t.key for t in evaluates)
+    # Without the donors the same tasks run again.
+    shutil.copytree(out / "tasks", fresh_dir / "tasks",
+                    ignore=lambda d, names: [n for n in names if n in set(donors.values())])
+    a = run_benchmark(cfg, adopted_dir, executor=Executor(threads=1, progress=False))
+    f = run_benchmark(cfg, fresh_dir, executor=Executor(threads=1, progress=False))
+    assert not any(k.startswith("evaluate") for k in a.summary.executed)
+    assert sorted(k for k in f.summary.executed if k.startswith("evaluate")) == sorted(donors)
+    sa, sf = TaskStore(adopted_dir), TaskStore(fresh_dir)
+    for t in evaluates:
+        ra, rf = sa.result(t.key), sf.result(t.key)
+        assert ra["adopted_from"] == donors[t.key] and "adopted_from" not in rf
+        assert ra["rows"] == rf["rows"] and "raw+doppler kalman" not in ra["rows"]
+        with np.load(sa.path(t.key) / "frames.npz") as za, \
+                np.load(sf.path(t.key) / "frames.npz") as zf:
+            assert sorted(za.files) == sorted(zf.files)
+            assert all(np.array_equal(za[k], zf[k]) for k in za.files)
+        for csv in (sf.path(t.key) / "rows").iterdir():
+            assert (sa.path(t.key) / "rows" / csv.name).read_text() == csv.read_text()
+    assert _rows(a) == _rows(f)
+    assert "taken from finished tasks" in (adopted_dir / "results.md").read_text()
+    # Another step is another evaluation: no donor.
+    other = TaskGraph(plan_benchmark(dataclasses.replace(cfg, step=2)).roots)
+    assert find_donors(other, TaskStore(out)) == {}

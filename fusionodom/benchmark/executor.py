@@ -30,7 +30,7 @@ from fusionodom.benchmark.graph import Task, TaskGraph
 from fusionodom.benchmark.store import TaskStore
 from fusionodom.errors import ConfigError, FusionOdomError, MissingDependencyError
 
-__all__ = ["Executor", "RunSummary", "execute", "TaskFunction"]
+__all__ = ["Executor", "RunSummary", "execute", "task_spec", "TaskFunction"]
 
 log = logging.getLogger(__name__)
 
@@ -131,7 +131,7 @@ class Executor:
             else:
                 for task in todo:
                     bar.set_postfix_str(task.label, refresh=True)
-                    workdir = store.begin(task.key, _spec(task))
+                    workdir = store.begin(task.key, task_spec(task))
                     result = execute(
                         task.kind, dict(task.params), _deps(task, store), str(workdir),
                         self.threads,
@@ -254,7 +254,7 @@ class Executor:
                     ]
                     for task in ready:
                         del pending[task.key]
-                        workdir = store.begin(task.key, _spec(task))
+                        workdir = store.begin(task.key, task_spec(task))
                         ref = remote.options(num_cpus=task.cpus, max_retries=0).remote(
                             task.kind, dict(task.params), _deps(task, store), str(workdir),
                             max(1, int(task.cpus)),
@@ -276,7 +276,8 @@ class Executor:
                     ray.cancel(ref, force=True)
 
 
-def _spec(task: Task) -> dict[str, Any]:
+def task_spec(task: Task) -> dict[str, Any]:
+    """What ``task.json`` records of a task (its kind, label, params and deps' keys)."""
     return {
         "kind": task.kind,
         "label": task.label,

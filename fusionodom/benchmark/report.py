@@ -127,6 +127,14 @@ def findings(overall: Sequence[TableRow], by_route: Mapping[str, Sequence[TableR
     return out
 
 
+def _adopted(meta: Mapping[str, Any]) -> str:
+    n = meta.get("adopted", 0)
+    return (
+        f", {n} of them evaluate tasks taken from finished tasks that scored the same rows "
+        "on the same inputs among others" if n else ""
+    )
+
+
 def write_results(
     out: Path,
     *,
@@ -159,7 +167,8 @@ def write_results(
         "",
         f"Machine: {meta.get('machine', '')}. Wall clock of this invocation: "
         f"{meta.get('wall_s', 0.0) / 60:.1f} min ({meta.get('executed', 0)} tasks run, "
-        f"{meta.get('reused', 0)} reused from earlier runs; backend {meta.get('backend', '')}).",
+        f"{meta.get('reused', 0)} reused from earlier runs{_adopted(meta)}; backend "
+        f"{meta.get('backend', '')}).",
         "",
         f"Profile `{cfg.get('profile')}`, {cfg.get('seeds')} seeds, logs: "
         f"{meta.get('logs', '')}. Training budget per model and seed: "

@@ -10,6 +10,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from fusionodom.benchmark.adopt import adopt_subsets
 from fusionodom.benchmark.aggregate import (
     TableRow,
     build_table,
@@ -125,6 +126,11 @@ def run_benchmark(
     store = TaskStore(out)
     write_json_atomic(record, {"config": config.to_dict(), "tasks": [t.key for t in graph]})
     t0 = time.perf_counter()
+    # Evaluate tasks whose rows a finished task scored already (a row moved out of it).
+    adopted = adopt_subsets(graph, store)
+    for key, donor in adopted.items():
+        log.info("task %s (%s): its rows' results taken from %s", graph.get(key).label,
+                 key, donor)
     summary = executor.run(graph, store, desc="benchmark")
     table = build_table(plan, store)
     routes = sorted({i.route for i in plan.items if i.route})
@@ -149,6 +155,7 @@ def run_benchmark(
         "wall_s": time.perf_counter() - t0,
         "executed": len(summary.executed),
         "reused": len(summary.reused),
+        "adopted": len(adopted),
         "backend": summary.backend,
         "budget": _budget(config),
         "logs": logs,

@@ -124,15 +124,20 @@ def _dry_run(config, out: str) -> int:
     from collections import Counter
 
     from fusionodom.benchmark import TaskGraph, TaskStore, plan_benchmark
+    from fusionodom.benchmark.adopt import find_donors
 
     plan = plan_benchmark(config)
     graph, store = TaskGraph(plan.roots), TaskStore(out)
+    donors = find_donors(graph, store)  # "from": answered by a finished task's rows
     for t in graph:
-        print(f"{'done' if store.done(t.key) else 'todo'}  {t.key}  {t.label}")
+        state = "done" if store.done(t.key) else "from" if t.key in donors else "todo"
+        extra = f"  (rows of {donors[t.key]})" if t.key in donors else ""
+        print(f"{state}  {t.key}  {t.label}{extra}")
     kinds = Counter(t.kind for t in graph)
     done = sum(store.done(t.key) for t in graph)
     print(f"{len(graph)} tasks ({', '.join(f'{k} {v}' for k, v in kinds.items())}), "
-          f"{done} done in {out}; {len(plan.rows)} rows")
+          f"{done} done in {out}, {len(donors)} from finished tasks' rows; "
+          f"{len(plan.rows)} rows")
     return 0
 
 
