@@ -142,3 +142,9 @@ def test_unmodulated_log_declares_no_modulation(tmp_path, byte10):
     assert log.config.doppler_beta_s == 0.0
     scan = log[0]
     assert not scan.has_doppler and np.all(scan.flags == 255)
+    # The same drive as the modulated log of the route and seed: the same ground truth.
+    write_log(tmp_path / "mod", route="tunnel", duration_s=0.5, seed=3, sensor=TINY_SENSOR)
+    for name in ("radar_odometry.csv", "velocity.csv"):
+        gt = [(tmp_path / d / "gt" / name).read_bytes() for d in ("log", "mod")]
+        assert gt[0] == gt[1]
+    assert not np.array_equal(RadarLog(tmp_path / "mod")[0].power, scan.power)

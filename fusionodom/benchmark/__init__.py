@@ -5,6 +5,7 @@
 - :mod:`.graph` / :mod:`.plan`: tasks (simulate, train, evaluate) and their graph;
 - :mod:`.store`: the content-addressed, resumable task store;
 - :mod:`.executor`: in-process (``--workers 1``) or Ray, the same task functions;
+- :mod:`.adopt`: evaluate tasks answered by a finished task that scored their rows;
 - :mod:`.tasks`: the task functions;
 - :mod:`.aggregate` / :mod:`.report` / :mod:`.figures`: the table (mean ± std over
   seeds), ``results.md`` / ``results.json`` and the figures;
