@@ -276,6 +276,8 @@ def test_users_own_test_logs(reference, tmp_path):
     want = {r.name: r.stats["translation_error_pct"].values[0] for r in ref.table
             if r.name in got}
     assert got == want and "raw" in got
+    assert "WARNING: rows raw (unmodulated) are defined on logs simulated by another " \
+        "sensor" in (tmp_path / "results.md").read_text()
     with pytest.raises(FusionOdomError, match="nowhere"):
         plan_benchmark(dataclasses.replace(cfg, test_logs=(str(tmp_path / "nowhere"),)))
 

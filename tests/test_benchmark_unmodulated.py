@@ -86,6 +86,10 @@ def test_users_own_logs_leave_the_unmodulated_rows_out(tmp_path, caplog):
     plan = plan_benchmark(cfg)
     assert "raw (unmodulated)" not in [r.name for r in plan.rows] and plan.rows
     assert "WARNING: rows raw (unmodulated)" in caplog.text
+    assert plan.warnings == (
+        "WARNING: rows raw (unmodulated) are defined on logs simulated by another sensor; "
+        "with the user's own logs they are left out",
+    )
 
 
 def _point_scan(cfg: SensorConfig):

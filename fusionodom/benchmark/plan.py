@@ -156,6 +156,11 @@ def _tag(sensor: SensorVariant | None) -> str:
     return "" if sensor is None else f" ({sensor.name} logs)"
 
 
+def _suffix(sensor: SensorVariant | None) -> str:
+    """What a variant's log names end with (``test/mixed_s13001_nomod``)."""
+    return "" if sensor is None else f"_{sensor.name}"
+
+
 @dataclass(frozen=True)
 class EvalItem:
     """One scored test log of one seed.
@@ -183,12 +188,14 @@ class BenchmarkPlan:
         rows: the rows scored.
         items: per seed and test log, the tasks that score it.
         roots: the tasks to run (their dependencies come with them).
+        warnings: ``WARNING:`` lines about rows left out of this plan.
     """
 
     config: BenchmarkConfig
     rows: tuple[Row, ...]
     items: tuple[EvalItem, ...]
     roots: tuple[Task, ...]
+    warnings: tuple[str, ...] = ()
 
 
 def _evaluate_task(
@@ -242,15 +249,13 @@ def _sim_logs(
     config: BenchmarkConfig, seed: int, variant: SensorVariant | None = None
 ) -> dict[str, list[tuple[PlannedLog, Task]]]:
     sensor = config.sensor
-    suffix = ""
     if variant is not None:
         sensor = dataclasses.replace(sensor, **variant.overrides)
-        suffix = f"_{variant.name}"
     out: dict[str, list[tuple[PlannedLog, Task]]] = {"train": [], "val": [], "test": []}
     for p in plan_splits(config.recipe_for_seed(seed)):
         task = simulate_task(
             route=p.route, seed=p.seed, duration_s=p.duration_s, sensor=sensor,
-            label=f"simulate {p.path}{suffix}",
+            label=f"simulate {p.path}{_suffix(variant)}",
         )
         out[p.split].append((p, task))
     return out
@@ -274,11 +279,10 @@ def _seed_logs(
             ext["train"], ext["val"], [(Path(t.params["path"]).name, "", t) for t in ext["test"]]
         )
     sim = _sim_logs(config, seed, variant)
-    suffix = "" if variant is None else f"_{variant.name}"
     return _Logs(
         [t for _, t in sim["train"]],
         [t for _, t in sim["val"]],
-        [(Path(p.path).name + suffix, p.route, t) for p, t in sim["test"]],
+        [(Path(p.path).name + _suffix(variant), p.route, t) for p, t in sim["test"]],
     )
 
 
@@ -290,6 +294,7 @@ def plan_benchmark(config: BenchmarkConfig) -> BenchmarkPlan:
     """
     rows = rows_for(config.learned)
     ext: dict[str, list[Task]] = {}
+    notes: list[str] = []
     if not config.simulated:
         ext = {
             k: [external_log_task(p) for p in getattr(config, f"{k}_logs")]
@@ -297,10 +302,11 @@ def plan_benchmark(config: BenchmarkConfig) -> BenchmarkPlan:
         }
         left_out = [r.name for r in rows if r.sensor is not None]
         if left_out:
-            log.warning(
-                "WARNING: rows %s are defined on logs simulated by another sensor; with the "
-                "user's own logs they are left out", ", ".join(left_out)
+            notes.append(
+                f"WARNING: rows {', '.join(left_out)} are defined on logs simulated by "
+                "another sensor; with the user's own logs they are left out"
             )
+            log.warning("%s", notes[-1])
         rows = tuple(r for r in rows if r.sensor is None)
     items: list[EvalItem] = []
     roots: list[Task] = []
@@ -338,4 +344,4 @@ def plan_benchmark(config: BenchmarkConfig) -> BenchmarkPlan:
                     ))
             items.append(EvalItem(seed, name, route, tuple(tasks)))
             roots.extend(tasks)
-    return BenchmarkPlan(config, rows, tuple(items), tuple(roots))
+    return BenchmarkPlan(config, rows, tuple(items), tuple(roots), tuple(notes))

@@ -185,6 +185,8 @@ def write_results(
     notes = sensor_notes(overall)
     if notes:
         lines += [*notes, ""]
+    if meta.get("plan_warnings"):
+        lines += [*meta["plan_warnings"], ""]
     if warnings:
         lines += ["Numbers resting on degraded runs:", "", *[f"- {w}" for w in warnings], ""]
     for route, rows in by_route.items():

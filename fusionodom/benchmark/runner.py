@@ -156,6 +156,7 @@ def run_benchmark(
         "executed": len(summary.executed),
         "reused": len(summary.reused),
         "adopted": len(adopted),
+        "plan_warnings": list(plan.warnings),
         "backend": summary.backend,
         "budget": _budget(config),
         "logs": logs,
