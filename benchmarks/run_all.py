@@ -307,7 +307,11 @@ def write_page(res: dict, reg: list[str], started: str, wall_s: float, load: tup
         "scan 52–66 at 256 px, 84–108 at 384 px, 149–171 at 512 px (`ablation_matcher.py "
         "--seed 1 --variants 4 36 16`, one round robin, docs/estimators.md). "
         "`--set correlative:cart_pixels=256 --set correlative:covariance_temperature=0.002` "
-        "gives the previous default exactly.")
+        "gives the previous default exactly. What the matcher's other options cost (the "
+        "conditioning, the sub-pixel peak, the de-skew with its refine pass and lookahead): "
+        "the CPU column of the ablation table in docs/estimators.md (\"Ablation with the "
+        "current defaults\"): without the de-skew the stage takes 32–38 ms per scan, "
+        "without the refine pass and lookahead 47–57, with everything 84–108.")
     add("- **One-scan lookahead of the correlative de-skew** (`deskew.lookahead`, default 1; "
         "docs/estimators.md): in log replay each scan is de-skewed with its own sweep's yaw "
         "rate, read from the pairs on both sides of it. It costs one more image and match "
