@@ -67,9 +67,10 @@ class BenchmarkConfig(CheckedSettings):
         mask_overrides: nested field changes to the profile's mask training config
             (e.g. ``{"net": {"backbone": "resnet10t"}}``).
         dave_overrides: the same for DAVE-NN.
-        estimator_options: options of the training-free estimators by name (e.g.
+        estimator_options: options of the estimators by name (e.g.
             ``{"correlative": {"cart_pixels": 128}}``), for every row where that
-            estimator runs without a trained model.
+            estimator runs, with or without a trained model (a trained mask refuses an
+            option that contradicts the settings it was trained with).
         step: KITTI segment start step (frames). A frame is catastrophic when its
             ``|t_x error|`` exceeds 1 m, as in ``fusionodom run``.
     """

@@ -222,13 +222,17 @@ def _evaluate_task(
 def _resolved(pipeline: Mapping[str, Any], row: Row) -> dict[str, Any]:
     """A row's estimator and fuser configs with every default filled in, as plain data.
 
-    Estimators with a trained model are left out: their training task's key holds
-    their config.
+    An estimator with a trained model is resolved from its options without the model
+    (:func:`_before_checkpoint`): its checkpoint, a dependency, holds what it was
+    trained with; its inference-time settings (the correlative covariance's τ_p, DAVE-NN's
+    rotation mode) are library defaults like any other.
     """
     out = {}
     for name in pipeline["estimators"]:
-        if name not in row.models:
-            opts = json.dumps(pipeline["estimator_options"].get(name, {}), sort_keys=True)
+        opts = json.dumps(pipeline["estimator_options"].get(name, {}), sort_keys=True)
+        if name in row.models:
+            out[name] = _before_checkpoint(name, opts)
+        else:
             out[name] = _plain_config("estimator", name, opts)
     out["fuser"] = _plain_config(
         "fuser", pipeline["fuser"], json.dumps(pipeline["fuser_options"], sort_keys=True)
@@ -243,6 +247,35 @@ def _plain_config(kind: str, name: str, options_json: str) -> Any:
 
     make = create_estimator if kind == "estimator" else create_fuser
     return as_plain(make(name, **json.loads(options_json)).config)
+
+
+@functools.lru_cache(maxsize=64)
+def _before_checkpoint(name: str, options_json: str) -> Any:
+    """The config estimator ``name`` resolves from its options alone, as plain data.
+
+    Built without the trained model: the estimator itself where it runs without one
+    (``correlative`` without its mask), else its config class (the ``config`` argument
+    of its constructor) with the checkpoint field left as a placeholder.
+    """
+    import typing
+
+    from fusionodom.core.options import resolve_config
+    from fusionodom.estimators.learned.checkpoint import as_plain
+    from fusionodom.registry import ESTIMATORS
+
+    opts = json.loads(options_json)
+    try:
+        return _plain_config("estimator", name, options_json)
+    except ConfigError:
+        pass  # needs its model to be built (DAVE-NN)
+    factory = ESTIMATORS.get(name)
+    hint = typing.get_type_hints(factory.__init__).get("config")
+    cls = next((a for a in typing.get_args(hint) if dataclasses.is_dataclass(a)), hint)
+    if not dataclasses.is_dataclass(cls):
+        raise ConfigError(f"estimator {name!r}: no config class to resolve its options with")
+    if "checkpoint" in {f.name for f in dataclasses.fields(cls)}:
+        opts.setdefault("checkpoint", "(the trained model)")
+    return as_plain(resolve_config(cls, None, opts, f"{name} estimator"))
 
 
 def _sim_logs(

@@ -112,8 +112,9 @@ class Row:
         """The row's pipeline config (without checkpoint paths), as plain data.
 
         Args:
-            estimator_options: options by estimator name, given to the estimators that
-                run without a trained model in this row.
+            estimator_options: options by estimator name, given to the row's estimators,
+                those with a trained model too (the settings a checkpoint records must
+                agree with them: a trained mask refuses a contradicting option by name).
         """
         opts = dict(self.fuser_options)
         if self.fuser == "none":
@@ -121,7 +122,7 @@ class Row:
         est_opts = {
             n: dict(o)
             for n, o in (estimator_options or {}).items()
-            if n in self.estimators and n not in self.models
+            if n in self.estimators
         }
         return {
             "estimators": list(self.estimators),
