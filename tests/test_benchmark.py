@@ -373,6 +373,29 @@ def test_cpu_profile_budget_is_epochs_not_wall_clock():
     assert epochs == {"mask:no-doppler-200": 3, "dave": 16}
 
 
+def test_learned_rows_get_the_options_and_their_inference_defaults_are_in_the_key():
+    """A trained estimator's inference-time settings (τ_p, DAVE-NN's rotation) are keyed."""
+    options = {"correlative": {"cart_pixels": 64, "cart_resolution_m": 0.5,
+                               "covariance_temperature": 0.004}}
+    plan = plan_benchmark(tiny_config(learned=True, estimator_options=options))
+    evaluates = [t for t in TaskGraph(plan.roots) if t.kind == "evaluate"
+                 and "kalman" in t.params["rows"]]
+    assert evaluates
+    task = evaluates[0]
+    # The learned kalman row's mask estimator gets the benchmark's options ...
+    assert task.params["rows"]["kalman"]["pipeline"]["estimator_options"]["correlative"] == (
+        options["correlative"])
+    # ... and its resolved config (without the model) holds them and every default.
+    resolved = task.params["resolved"]["kalman"]
+    assert resolved["correlative"]["covariance_temperature"] == 0.004
+    assert resolved["dave"]["rotation"] == "unobserved"  # DaveConfig's default
+    # Another inference-time option is another task.
+    other = {"correlative": {**options["correlative"], "covariance_temperature": 0.002}}
+    plan2 = plan_benchmark(tiny_config(learned=True, estimator_options=other))
+    keys2 = {t.key for t in TaskGraph(plan2.roots) if t.kind == "evaluate"}
+    assert task.key not in keys2
+
+
 def test_evaluate_keys_hold_the_resolved_defaults():
     """A changed library default (not only a changed option) makes another task."""
     from fusionodom import create_estimator
