@@ -29,6 +29,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from fusionodom.core.options import parse_assignment
 from fusionodom.estimators.correlative import CorrelativeEstimator, SubpixelSettings
 from fusionodom.estimators.doppler import DopplerConfig
 from fusionodom.estimators.motion_source import doppler_velocity
@@ -264,10 +265,19 @@ def main() -> None:
         help="also print each variant's error bias, spread and speed dependence",
     )
     ap.add_argument("--no-artefacts", action="store_true", help="simulate without scan artefacts")
+    ap.add_argument(
+        "--estimator", action="append", default=[], type=parse_assignment, metavar="KEY=VALUE",
+        help="a CorrelativeEstimator option under every variant, repeatable (a variant's own "
+        "settings win); the tables before the eighth session were measured at 256 px: "
+        "--estimator cart_pixels=256 --estimator covariance_temperature=0.002 (default: none)",
+    )
     ap.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
     ap.add_argument("--cache", type=Path, default=Path("/tmp/fusionodom_ablation"))
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
+    base = dict(args.estimator)
+    for name, overrides in VARIANTS.items():
+        VARIANTS[name] = {**base, **overrides}
     names = list(VARIANTS)
     if args.variants is not None:
         names = [names[i] for i in args.variants]

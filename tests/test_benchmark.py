@@ -23,7 +23,7 @@ from fusionodom.benchmark.aggregate import Stat, pool_logs, undertrained_models
 from fusionodom.benchmark.graph import Task
 from fusionodom.benchmark.report import findings
 from fusionodom.cli import main
-from fusionodom.errors import FusionOdomError, OutputExistsError
+from fusionodom.errors import ConfigError, FusionOdomError, OutputExistsError
 from fusionodom.io import RadarLog
 from fusionodom.sim import SensorConfig
 from fusionodom.sim.splits import SplitRecipe, SplitSpec
@@ -396,6 +396,14 @@ def test_learned_rows_get_the_options_and_their_inference_defaults_are_in_the_ke
     assert task.key not in keys2
 
 
+@pytest.mark.skipif(not HAVE_TRAIN, reason="needs fusionodom.train")
+def test_a_mask_trained_on_other_images_than_the_rows_options_is_refused_when_planned():
+    """Caught before any training: the trained mask would refuse the rows' options."""
+    masks = {**TINY_MASK, "cart_pixels": 32}
+    with pytest.raises(ConfigError, match="cart_pixels=64 \\(checkpoint: 32\\)"):
+        plan_benchmark(tiny_config(learned=True, mask_overrides=masks))
+
+
 def test_evaluate_keys_hold_the_resolved_defaults():
     """A changed library default (not only a changed option) makes another task."""
     from fusionodom import create_estimator
@@ -460,3 +468,12 @@ def test_evaluate_tasks_of_fewer_rows_are_answered_by_finished_ones(reference, t
     # Another step is another evaluation: no donor.
     other = TaskGraph(plan_benchmark(dataclasses.replace(cfg, step=2)).roots)
     assert find_donors(other, TaskStore(out)) == {}
+    # So is another resolved config of a row both have (a changed estimator option) ...
+    opts = {"correlative": {**cfg.estimator_options["correlative"],
+                            "covariance_temperature": 0.004}}
+    other = TaskGraph(plan_benchmark(dataclasses.replace(cfg, estimator_options=opts)).roots)
+    assert find_donors(other, TaskStore(out)) == {}
+    # ... and another log (test logs of another length: every log dependency differs).
+    test = dataclasses.replace(cfg.recipe.test, log_seconds=cfg.recipe.test.log_seconds + 1)
+    longer = dataclasses.replace(cfg, recipe=dataclasses.replace(cfg.recipe, test=test))
+    assert find_donors(TaskGraph(plan_benchmark(longer).roots), TaskStore(out)) == {}

@@ -146,7 +146,18 @@ def train_task(
         "steps": config.train_steps,
     }
     # The resolved config is hashed too: a changed profile default is another task.
-    params["resolved"] = resolve_train_config(params)[1]
+    train_config, params["resolved"] = resolve_train_config(params)
+    if model.startswith("mask:"):
+        # The rows give the benchmark's correlative options to the trained mask, which
+        # refuses one that contradicts its training images: say so now, not after the
+        # training.
+        from fusionodom.estimators.correlative.config import adopt_mask_geometry
+
+        adopt_mask_geometry(
+            None, dict(config.estimator_options.get("correlative", {})),
+            train_config.image_spec(), f"{model} (benchmark estimator_options against "
+            "mask_overrides)",
+        )
     deps = {f"train:{i}": t for i, t in enumerate(train)}
     deps.update({f"val:{i}": t for i, t in enumerate(val)})
     return Task("train", params, deps, label=f"train {model} seed {seed}{_tag(sensor)}")

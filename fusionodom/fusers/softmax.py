@@ -6,9 +6,9 @@ computes it (S: the scan matcher, D: the velocity estimator, e.g. ``doppler`` or
 
 1. ``C_x = max_{t_y} C_xy``: the scan matcher's correlation reduced over t_y, all ``n``
    of its t_x bins: by default (``profile="whole"``) the whole correlation image's
-   (the correlative estimator's ``grids["cx"]``, every shift of the 256-pixel image,
-   ±63.5 m, n = 255), else the search window's volume ``grids["txy"]``
-   (``profile="window"``, ±8 m, n = 33) (:func:`scan_matcher_profile`);
+   (the correlative estimator's ``grids["cx"]``, every shift of the image: n = 383
+   at the default 384 px, ±63.7 m), else the search window's volume ``grids["txy"]``
+   (``profile="window"``, ±8 m) (:func:`scan_matcher_profile`);
 2. Eq. 4: ``C_x`` resized to the ``b`` bins of D's t_x logits ``l_x`` (bilinear, i.e.
    linear in the bin index, pixel-centre aligned: :func:`~fusionodom.core.resize_linear`),
    then both standardised to zero mean and unit variance (:func:`standardise`);
