@@ -37,9 +37,6 @@ class _Recorded:
         self.store = store
         #: the inner estimator's: the pipeline then passes the next scan through
         self.lookahead = lookahead_of(inner)
-        #: the inner estimator's, so that a method's pipeline refuses a log without
-        #: modulation exactly as a plain ``Pipeline.run`` of it does
-        self.needs_modulation = bool(getattr(inner, "needs_modulation", False))
 
     def estimate(
         self, previous: RadarScan | None, current: RadarScan, *, upcoming: RadarScan | None = None
